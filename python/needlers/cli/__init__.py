@@ -1,0 +1,40 @@
+"""The ``needlers`` command line: one sub-command per file in this package."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from needlers import __version__
+from needlers.cli.press import press
+
+app = typer.Typer(
+    name="needlers",
+    help="Finite-element robotic needle steering in soft tissue.",
+    no_args_is_help=True,
+    pretty_exceptions_show_locals=False,
+    add_completion=False,
+)
+app.command(name="press")(press)
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        typer.echo(f"needlers {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_show_version, is_eager=True, help="Print the version and exit."),
+    ] = False,
+) -> None:
+    """Finite-element robotic needle steering in soft tissue."""
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

@@ -1,0 +1,48 @@
+"""The exception tree of needlers.
+
+Every error raised by the package derives from :class:`NeedlersError`. Errors about user input also derive
+from :class:`ValueError`, numerical failures from :class:`RuntimeError`, so generic handlers keep working.
+
+- ``NeedlersError``
+    - ``InvalidParameterError`` (``ValueError``): a parameter has the wrong shape, dtype or value.
+    - ``InvalidMeshError`` (``ValueError``): a mesh index is out of range or an element is degenerate/inverted.
+    - ``ConfigError`` (``ValueError``): a scene configuration has an unknown, missing or out-of-range key.
+    - ``SolverError`` (``RuntimeError``): a factorisation or linear solve failed (e.g. a singular system).
+    - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values or inverted elements.
+"""
+
+from __future__ import annotations
+
+
+class NeedlersError(Exception):
+    """Base class of every needlers error."""
+
+
+class InvalidParameterError(NeedlersError, ValueError):
+    """A parameter has the wrong shape, dtype or value; the message names it and what was expected."""
+
+
+class InvalidMeshError(NeedlersError, ValueError):
+    """A mesh is malformed; the message names the element or index."""
+
+
+class ConfigError(NeedlersError, ValueError):
+    """A scene configuration is invalid; the message names the key."""
+
+
+class SolverError(NeedlersError, RuntimeError):
+    """A linear system could not be factorised or solved."""
+
+
+class DivergenceError(NeedlersError, RuntimeError):
+    """A simulation diverged; the message says where."""
+
+
+__all__ = [
+    "ConfigError",
+    "DivergenceError",
+    "InvalidMeshError",
+    "InvalidParameterError",
+    "NeedlersError",
+    "SolverError",
+]
