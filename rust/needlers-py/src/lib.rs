@@ -1,4 +1,9 @@
-//! Python bindings: thin adapters from NumPy arrays to `needlers_core`, errors mapped to Python classes.
+//! Python bindings: thin adapters from NumPy arrays to `needlers_core`, errors mapped onto the
+//! `needlers.errors` classes. No physics lives here.
+
+mod arrays;
+mod errors;
+mod tissue;
 
 use pyo3::prelude::*;
 
@@ -6,4 +11,7 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+    #[pymodule_export]
+    use super::tissue::{box_mesh, PyTissue};
 }

@@ -1,0 +1,38 @@
+"""``needlers press``: compress the default foam block and compare its stiffness with the closed form."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from needlers.press import PressMode, press as run_press
+
+
+def press(
+    depth_mm: Annotated[float, typer.Option(help="Platen displacement into the foam [mm].")] = 1.0,
+    mode: Annotated[
+        str, typer.Option(help="'unconfined' (lubricated platens) or 'confined' (frictionless side walls).")
+    ] = "unconfined",
+    corotational: Annotated[bool, typer.Option(help="Solve the co-rotational (nonlinear) equilibrium.")] = False,
+    young_pa: Annotated[float, typer.Option(help="Young's modulus of the foam [Pa].")] = 30e3,
+    poisson: Annotated[float, typer.Option(help="Poisson's ratio of the foam.")] = 0.45,
+) -> None:
+    """Press the top face of the built-in default foam and report the reaction force and stiffness."""
+    if mode not in ("unconfined", "confined"):
+        raise typer.BadParameter(f"expected 'unconfined' or 'confined', got {mode!r}", param_hint="--mode")
+    chosen: PressMode = "confined" if mode == "confined" else "unconfined"
+    result = run_press(
+        mode=chosen, depth_m=depth_mm * 1e-3, corotational=corotational, young_pa=young_pa, poisson=poisson
+    )
+    table = Table(title=f"Foam press ({result.mode}, {result.node_count} nodes, {result.tet_count} tets)")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("platen depth", f"{depth_mm:.3f} mm")
+    table.add_row("reaction force", f"{result.reaction_n:.6f} N")
+    table.add_row("stiffness (FE)", f"{result.stiffness_n_per_m:.4f} N/m")
+    table.add_row("stiffness (analytic)", f"{result.analytic_stiffness_n_per_m:.4f} N/m")
+    table.add_row("relative difference", f"{result.relative_error:.2e}")
+    Console().print(table)

@@ -1,0 +1,171 @@
+"""The tissue model: a block of co-rotational linear tetrahedra (native core, ``needlers._core``).
+
+Units are SI: positions in m, forces in N, moduli in Pa, time in s. Arrays of nodal vectors have shape
+(N, 3) in the world frame (``z`` points into the tissue; the foam's top face is ``z = 0``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from needlers import _core
+from needlers._arrays import FloatArray, IntArray, float_array, index_array, positive
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A tetrahedral mesh: ``nodes`` (N, 3) float64 [m] and ``tets`` (M, 4) int64 (positively oriented)."""
+
+    nodes: FloatArray
+    tets: IntArray
+
+    @property
+    def node_count(self) -> int:
+        return int(self.nodes.shape[0])
+
+    @property
+    def tet_count(self) -> int:
+        return int(self.tets.shape[0])
+
+
+def box_mesh(
+    size_m: tuple[float, float, float] = (0.1, 0.1, 0.14),
+    cells: tuple[int, int, int] = (8, 8, 12),
+) -> Mesh:
+    """A structured box mesh: x, y in [-size/2, size/2], z in [0, size_z], six tetrahedra per cell.
+
+    ``size_m`` is the box size [m]; ``cells`` the number of cells along x, y and z (each >= 1).
+    """
+    size = float_array("size_m", size_m, (3,))
+    counts = index_array("cells", np.asarray(cells), (3,))
+    nodes, tets = _core.box_mesh(
+        (float(size[0]), float(size[1]), float(size[2])),
+        (int(counts[0]), int(counts[1]), int(counts[2])),
+    )
+    return Mesh(nodes=nodes, tets=tets)
+
+
+class Tissue:
+    """Co-rotational linear elastic tetrahedra with lumped mass, Rayleigh damping and fixed nodes.
+
+    ``nodes`` (N, 3) [m] and ``tets`` (M, 4) define the mesh (validated: indices in range, no degenerate
+    or inverted element); ``fixed`` lists the node indices held in place (at least one). Damping is
+    ``C = rayleigh_mass M + rayleigh_stiffness K`` (defaults 0). Heavy calls release the GIL.
+    """
+
+    def __init__(
+        self,
+        nodes: Any,
+        tets: Any,
+        *,
+        young_pa: float,
+        poisson: float,
+        density_kg_m3: float,
+        fixed: Any,
+        rayleigh_mass: float = 0.0,
+        rayleigh_stiffness: float = 0.0,
+    ) -> None:
+        self._nodes = float_array("nodes", nodes, (None, 3))
+        self._core = _core.Tissue(
+            self._nodes,
+            index_array("tets", tets, (None, 4)),
+            young_pa=float(young_pa),
+            poisson=float(poisson),
+            density_kg_m3=float(density_kg_m3),
+            fixed=index_array("fixed", fixed, (None,)),
+            rayleigh_mass=positive("rayleigh_mass", rayleigh_mass, allow_zero=True),
+            rayleigh_stiffness=positive("rayleigh_stiffness", rayleigh_stiffness, allow_zero=True),
+        )
+
+    @property
+    def node_count(self) -> int:
+        return int(self._nodes.shape[0])
+
+    def _nodal(self, name: str, value: Any) -> FloatArray:
+        if value is None:
+            return np.zeros((self.node_count, 3))
+        return float_array(name, value, (self.node_count, 3))
+
+    def solve_static(
+        self,
+        forces_n: Any,
+        *,
+        corotational: bool = False,
+        prescribed_nodes: Any = None,
+        prescribed_displacements_m: Any = None,
+        prescribed_axes: Any = None,
+        tol: float = 1e-10,
+        max_iter: int = 50,
+    ) -> FloatArray:
+        """Static displacements (N, 3) [m] from the rest state under nodal ``forces_n`` (N, 3) [N].
+
+        ``corotational=True`` solves the co-rotational equilibrium by Newton iterations (relative
+        increment ``tol``); otherwise the linear one. Optional Dirichlet data: ``prescribed_nodes`` (K,),
+        ``prescribed_displacements_m`` (K, 3) [m] and ``prescribed_axes`` (K, 3) bool (default: all).
+        """
+        forces = self._nodal("forces_n", forces_n)
+        nodes = values = axes = None
+        if prescribed_nodes is not None or prescribed_displacements_m is not None:
+            nodes = index_array("prescribed_nodes", prescribed_nodes, (None,))
+            values = float_array("prescribed_displacements_m", prescribed_displacements_m, (len(nodes), 3))
+            if prescribed_axes is not None:
+                axes = np.ascontiguousarray(np.asarray(prescribed_axes, dtype=np.bool_))
+                if axes.shape != (len(nodes), 3):
+                    from needlers.errors import InvalidParameterError
+
+                    raise InvalidParameterError(
+                        f"`prescribed_axes` must have shape ({len(nodes)}, 3), got {axes.shape}"
+                    )
+        displacements, _iterations = self._core.solve_static(
+            forces,
+            corotational=corotational,
+            prescribed_nodes=nodes,
+            prescribed_displacements_m=values,
+            prescribed_axes=axes,
+            tol=positive("tol", tol),
+            max_iter=int(max_iter),
+        )
+        return displacements
+
+    def step(self, dt_s: float, forces_n: Any = None) -> None:
+        """Advance one backward-Euler step of ``dt_s`` [s] under external nodal forces (N, 3) [N]."""
+        self._core.step(positive("dt_s", dt_s), self._nodal("forces_n", forces_n))
+
+    def quasi_static_step(self, forces_n: Any = None) -> None:
+        """Advance one quasi-static step (``K dx = f``, one linearisation, no inertia)."""
+        self._core.quasi_static_step(self._nodal("forces_n", forces_n))
+
+    def internal_forces(self, corotational: bool = True) -> FloatArray:
+        """Internal elastic forces (N, 3) [N] at the current positions."""
+        return self._core.internal_forces(corotational)
+
+    @property
+    def positions(self) -> FloatArray:
+        """Current node positions (N, 3) [m]."""
+        return self._core.positions
+
+    @positions.setter
+    def positions(self, value: Any) -> None:
+        self._core.positions = float_array("positions", value, (self.node_count, 3))
+
+    @property
+    def velocities(self) -> FloatArray:
+        """Current node velocities (N, 3) [m/s]."""
+        return self._core.velocities
+
+    @velocities.setter
+    def velocities(self, value: Any) -> None:
+        self._core.velocities = float_array("velocities", value, (self.node_count, 3))
+
+    @property
+    def rest_positions(self) -> FloatArray:
+        """Rest node positions (N, 3) [m]."""
+        return self._nodes.copy()
+
+    @property
+    def masses(self) -> FloatArray:
+        """Lumped nodal masses (N,) [kg]."""
+        return np.asarray(self._core.masses, dtype=np.float64)
