@@ -4,5 +4,8 @@
 //! the foam's top face is the plane `z = 0`.
 
 pub mod error;
+pub mod mesh;
+pub mod sparse;
+pub mod tissue;
 
 pub use error::{NeedlersError, Result};

@@ -1,0 +1,265 @@
+//! Time stepping in phases, as SOFA's `FreeMotionAnimationLoop` needs them.
+//!
+//! Backward Euler with one linearisation per step (SOFA `EulerImplicitSolver`), `h = dt`, `K` the
+//! tangent `df/dx = -sum R K_e R^T`:
+//!
+//! ```text
+//! A dv = b,  A = (1 + h r_M) M - h (h + r_K) K,
+//!            b = h (f(x_t) + f_ext + (h + r_K) K v_t - r_M M v_t)
+//! v_{t+h} = v_t + dv,   x_{t+h} = x_t + h v_{t+h}
+//! ```
+//!
+//! `A` has units of mass (kg) and `b` of impulse (N s), so the unknown `dv` is a velocity change
+//! (m/s). A constraint impulse `H^T lambda` (N s, i.e. force times `dt`, as SOFA's `lambda`) gives
+//! the velocity correction `A^-1 H^T lambda` and the position correction `h A^-1 H^T lambda`.
+//!
+//! Quasi-static mode (`M = 0`): `A = -K`, `b = f(x_t) + f_ext` (N), and the unknown is a
+//! displacement `dx` (m); `x_{t+1} = x_t + dx`, velocities stay zero.
+//!
+//! Phases: [`Tissue::assemble_step`] (or [`Tissue::assemble_quasi_static`]) → [`Tissue::free_motion`]
+//! → any number of [`Tissue::solve_with_factor`] / [`Tissue::apply_correction`] →
+//! [`Tissue::commit`]. [`Tissue::step`] runs them without corrections.
+
+use nalgebra::Vector3;
+
+use super::model::{check_configuration, check_node_vectors, compute_rotations, Tissue};
+use crate::error::{NeedlersError, Result};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Idle,
+    Assembled,
+    Solved,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    Dynamic { dt: f64 },
+    QuasiStatic,
+}
+
+/// Buffers of the step in progress.
+#[derive(Debug)]
+pub(crate) struct StepState {
+    phase: Phase,
+    mode: Mode,
+    rhs: Vec<f64>,
+    increment: Vec<f64>,
+    next_x: Vec<Vector3<f64>>,
+    next_v: Vec<Vector3<f64>>,
+}
+
+impl StepState {
+    pub(crate) fn new(nodes: usize, dofs: usize) -> StepState {
+        StepState {
+            phase: Phase::Idle,
+            mode: Mode::QuasiStatic,
+            rhs: vec![0.0; dofs],
+            increment: vec![0.0; dofs],
+            next_x: vec![Vector3::zeros(); nodes],
+            next_v: vec![Vector3::zeros(); nodes],
+        }
+    }
+
+    /// Forgets the step in progress (its factorisation or state is no longer current).
+    pub(crate) fn cancel(&mut self) {
+        self.phase = Phase::Idle;
+    }
+}
+
+impl Tissue {
+    /// Phase (a) of a dynamic step of `dt` seconds: assembles and factorises
+    /// `A = (1 + h r_M) M + h (h + r_K) sum R K_e R^T` at the current positions and builds the
+    /// right-hand side `b` (N s, reduced DOFs) with the external forces `external_forces_n` (N, one
+    /// per node; entries on fixed nodes are ignored).
+    pub fn assemble_step(&mut self, dt: f64, external_forces_n: &[Vector3<f64>]) -> Result<()> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(NeedlersError::invalid(
+                "dt",
+                dt,
+                "a finite time step > 0 (s)",
+            ));
+        }
+        self.assemble_phase(Mode::Dynamic { dt }, external_forces_n)
+    }
+
+    /// Phase (a) in quasi-static mode: factorises `-K = sum R K_e R^T` and builds
+    /// `b = f(x_t) + f_ext` (N). The increment solved by [`Tissue::free_motion`] is a displacement.
+    pub fn assemble_quasi_static(&mut self, external_forces_n: &[Vector3<f64>]) -> Result<()> {
+        self.assemble_phase(Mode::QuasiStatic, external_forces_n)
+    }
+
+    fn assemble_phase(&mut self, mode: Mode, f_ext: &[Vector3<f64>]) -> Result<()> {
+        check_node_vectors("external_forces_n", f_ext, self.x.len())?;
+        self.step.cancel();
+        compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+        let (r_m, r_k) = (self.rayleigh.mass, self.rayleigh.stiffness);
+        let (c_m, c_k, c_v, scale) = match mode {
+            Mode::Dynamic { dt: h } => (1.0 + h * r_m, h * (h + r_k), h + r_k, h),
+            Mode::QuasiStatic => (0.0, 1.0, 0.0, 1.0),
+        };
+        let (elements, rotations, dofs) = (&self.elements, &self.rotations, &self.dofs);
+        self.system
+            .assemble(elements, rotations, dofs, &self.masses, c_m, c_k);
+        self.system.cholesky.factorize(&self.system.values)?;
+        // f(x_t) + (h + r_K) K v_t in one element pass.
+        self.force.copy_from_slice(f_ext);
+        for (e, r) in self.elements.iter().zip(&self.rotations) {
+            e.add_force(r, &self.x, c_v, &self.v, &mut self.force);
+        }
+        let damping_m = if matches!(mode, Mode::Dynamic { .. }) {
+            r_m
+        } else {
+            0.0
+        };
+        for (k, &n) in self.dofs.free_nodes().iter().enumerate() {
+            let b = scale * (self.force[n] - damping_m * self.masses[n] * self.v[n]);
+            self.step.rhs[3 * k..3 * k + 3].copy_from_slice(b.as_slice());
+        }
+        self.step.mode = mode;
+        self.step.phase = Phase::Assembled;
+        Ok(())
+    }
+
+    /// Phase (b): solves `A dv_free = b` with the current factorisation and fills the predicted
+    /// (free) positions and velocities.
+    pub fn free_motion(&mut self) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "free_motion called before assemble_step".into(),
+            ));
+        }
+        self.step.increment.copy_from_slice(&self.step.rhs);
+        self.system
+            .cholesky
+            .solve_in_place(&mut self.step.increment)?;
+        self.update_prediction();
+        self.step.phase = Phase::Solved;
+        Ok(())
+    }
+
+    /// Phase (c): `out = A^-1 rhs` (reduced DOFs) with the factorisation of the current step,
+    /// e.g. for the constraint compliance `A^-1 H^T`. `rhs` is an impulse (N s) in dynamic mode,
+    /// a force (N) in quasi-static mode.
+    pub fn solve_with_factor(&mut self, rhs: &[f64], out: &mut [f64]) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "solve_with_factor needs the factorisation of a step: call assemble_step first"
+                    .into(),
+            ));
+        }
+        if rhs.len() != out.len() {
+            return Err(NeedlersError::invalid(
+                "out.len()",
+                out.len(),
+                &format!("rhs.len() = {}", rhs.len()),
+            ));
+        }
+        out.copy_from_slice(rhs);
+        self.system.cholesky.solve_in_place(out)
+    }
+
+    /// Phase (d): adds `correction` (reduced DOFs; a velocity change in m/s in dynamic mode, a
+    /// displacement in m in quasi-static mode) to the solved increment and updates the predicted
+    /// state. May be called several times before [`Tissue::commit`].
+    pub fn apply_correction(&mut self, correction: &[f64]) -> Result<()> {
+        if self.step.phase != Phase::Solved {
+            return Err(NeedlersError::Solver(
+                "apply_correction called before free_motion".into(),
+            ));
+        }
+        if correction.len() != self.step.increment.len() {
+            return Err(NeedlersError::invalid(
+                "correction.len()",
+                correction.len(),
+                &format!("the reduced DOF count {}", self.step.increment.len()),
+            ));
+        }
+        for (d, c) in self.step.increment.iter_mut().zip(correction) {
+            *d += c;
+        }
+        self.update_prediction();
+        Ok(())
+    }
+
+    /// Ends the step: the predicted state becomes the state. On a non-finite value or an inverted
+    /// element returns [`NeedlersError::Diverged`] naming it and leaves the state unchanged.
+    pub fn commit(&mut self) -> Result<()> {
+        if self.step.phase != Phase::Solved {
+            return Err(NeedlersError::Solver(
+                "commit called before free_motion".into(),
+            ));
+        }
+        check_configuration(&self.elements, &self.step.next_x)?;
+        if let Some(n) = self
+            .step
+            .next_v
+            .iter()
+            .position(|v| !v.iter().all(|c| c.is_finite()))
+        {
+            return Err(NeedlersError::Diverged(format!(
+                "node {n} has a non-finite velocity"
+            )));
+        }
+        self.x.copy_from_slice(&self.step.next_x);
+        self.v.copy_from_slice(&self.step.next_v);
+        self.step.phase = Phase::Idle;
+        Ok(())
+    }
+
+    /// One backward-Euler step of `dt` seconds under `external_forces_n` (N, per node).
+    pub fn step(&mut self, dt: f64, external_forces_n: &[Vector3<f64>]) -> Result<()> {
+        self.assemble_step(dt, external_forces_n)?;
+        self.free_motion()?;
+        self.commit()
+    }
+
+    /// One quasi-static step (`M = 0`, one Newton iteration of `f(x) + f_ext = 0`).
+    pub fn quasi_static_step(&mut self, external_forces_n: &[Vector3<f64>]) -> Result<()> {
+        self.assemble_quasi_static(external_forces_n)?;
+        self.free_motion()?;
+        self.commit()
+    }
+
+    /// Right-hand side `b` of the current step (reduced DOFs; N s dynamic, N quasi-static).
+    pub fn step_rhs(&self) -> &[f64] {
+        &self.step.rhs
+    }
+
+    /// The current increment (reduced DOFs): `dv` (m/s) dynamic or `dx` (m) quasi-static,
+    /// including corrections applied so far.
+    pub fn step_increment(&self) -> &[f64] {
+        &self.step.increment
+    }
+
+    /// Positions (m, per node) at the end of the step in progress: the free motion after
+    /// [`Tissue::free_motion`], corrected after [`Tissue::apply_correction`].
+    pub fn predicted_positions(&self) -> &[Vector3<f64>] {
+        &self.step.next_x
+    }
+
+    /// Velocities (m/s, per node) at the end of the step in progress (zero in quasi-static mode).
+    pub fn predicted_velocities(&self) -> &[Vector3<f64>] {
+        &self.step.next_v
+    }
+
+    fn update_prediction(&mut self) {
+        let step = &mut self.step;
+        step.next_x.copy_from_slice(&self.x);
+        step.next_v.fill(Vector3::zeros());
+        for (k, &n) in self.dofs.free_nodes().iter().enumerate() {
+            let d = Vector3::new(
+                step.increment[3 * k],
+                step.increment[3 * k + 1],
+                step.increment[3 * k + 2],
+            );
+            match step.mode {
+                Mode::Dynamic { dt } => {
+                    step.next_v[n] = self.v[n] + d;
+                    step.next_x[n] = self.x[n] + dt * step.next_v[n];
+                }
+                Mode::QuasiStatic => step.next_x[n] = self.x[n] + d,
+            }
+        }
+    }
+}

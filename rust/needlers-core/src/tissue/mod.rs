@@ -1,0 +1,20 @@
+//! Tissue model: co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, "polar"
+//! method) with lumped mass, Rayleigh damping, eliminated fixed nodes, static solves and a phased
+//! backward-Euler step for constraint-based interaction.
+//!
+//! Units: SI (m, s, kg, N, Pa), world frame.
+
+mod dynamics;
+mod element;
+mod material;
+mod model;
+mod polar;
+mod statics;
+mod system;
+
+pub use element::TetElement;
+pub use material::{Material, Rayleigh};
+pub use model::Tissue;
+pub use polar::polar_rotation;
+pub use statics::{Prescribed, StaticLoad, StaticSolution};
+pub use system::DofMap;

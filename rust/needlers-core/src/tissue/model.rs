@@ -1,0 +1,308 @@
+//! The tissue model: mesh, material, fixed nodes, per-element data, lumped masses and state.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::dynamics::StepState;
+use super::element::TetElement;
+use super::material::{Material, Rayleigh};
+use super::system::{DofMap, ReducedSystem};
+use crate::error::{NeedlersError, Result};
+use crate::mesh::{signed_volume, TetMesh};
+use crate::sparse::FactorKind;
+
+/// A deformable body of co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, method
+/// "polar") with lumped mass and Rayleigh damping.
+///
+/// Fixed nodes are eliminated from the system (no penalty): they never move during a step or a
+/// solve. State: node positions `x` (m) and velocities `v` (m/s), world frame, one per mesh node.
+#[derive(Debug)]
+pub struct Tissue {
+    pub(super) mesh: TetMesh,
+    pub(super) material: Material,
+    pub(super) rayleigh: Rayleigh,
+    pub(super) elements: Vec<TetElement>,
+    pub(super) masses: Vec<f64>,
+    pub(super) fixed: Vec<bool>,
+    pub(super) dofs: DofMap,
+    pub(super) system: ReducedSystem,
+    pub(super) x: Vec<Vector3<f64>>,
+    pub(super) v: Vec<Vector3<f64>>,
+    /// Scratch: one rotation per element, the node force buffer and a reduced vector.
+    pub(super) rotations: Vec<Matrix3<f64>>,
+    pub(super) force: Vec<Vector3<f64>>,
+    pub(super) rhs: Vec<f64>,
+    pub(super) step: StepState,
+}
+
+impl Tissue {
+    /// Builds the model with faer's automatic choice of Cholesky kernel.
+    ///
+    /// `fixed`: indices of nodes held in place (duplicates allowed). Errors: invalid material or
+    /// damping ([`NeedlersError::InvalidParameter`]), a fixed index out of range, every node fixed,
+    /// or no fixed node at all ([`NeedlersError::Solver`]: rigid motions make the static system
+    /// singular).
+    pub fn new(
+        mesh: TetMesh,
+        material: Material,
+        fixed: &[usize],
+        rayleigh: Rayleigh,
+    ) -> Result<Tissue> {
+        Tissue::with_factor_kind(mesh, material, fixed, rayleigh, FactorKind::Auto)
+    }
+
+    /// As [`Tissue::new`], choosing the sparse Cholesky kernel.
+    pub fn with_factor_kind(
+        mesh: TetMesh,
+        material: Material,
+        fixed: &[usize],
+        rayleigh: Rayleigh,
+        kind: FactorKind,
+    ) -> Result<Tissue> {
+        material.validate()?;
+        rayleigh.validate()?;
+        let n = mesh.node_count();
+        if fixed.is_empty() {
+            return Err(NeedlersError::Solver(
+                "no fixed nodes: the stiffness matrix is singular (rigid-body motions); fix at least \
+                 one node set"
+                    .into(),
+            ));
+        }
+        let mut is_fixed = vec![false; n];
+        for &f in fixed {
+            if f >= n {
+                return Err(NeedlersError::invalid(
+                    "fixed",
+                    f,
+                    &format!("node indices < {n} (the mesh's node count)"),
+                ));
+            }
+            is_fixed[f] = true;
+        }
+        if is_fixed.iter().all(|&f| f) {
+            return Err(NeedlersError::invalid(
+                "fixed",
+                format!("all {n} nodes"),
+                "at least one free node",
+            ));
+        }
+        let mut elements = Vec::with_capacity(mesh.tet_count());
+        let mut masses = vec![0.0; n];
+        for (e, tet) in mesh.tets().iter().enumerate() {
+            let element = TetElement::new(*tet, tet.map(|i| mesh.nodes()[i]), &material)
+                .ok_or_else(|| {
+                    NeedlersError::InvalidMesh(format!("tetrahedron {e} is singular"))
+                })?;
+            for &i in tet {
+                masses[i] += 0.25 * material.density_kg_m3 * element.volume;
+            }
+            elements.push(element);
+        }
+        let dofs = DofMap::new(&is_fixed);
+        let system = ReducedSystem::new(&elements, &dofs, kind)?;
+        let x = mesh.nodes().to_vec();
+        Ok(Tissue {
+            rotations: vec![Matrix3::identity(); elements.len()],
+            force: vec![Vector3::zeros(); n],
+            rhs: vec![0.0; dofs.dim()],
+            step: StepState::new(n, dofs.dim()),
+            v: vec![Vector3::zeros(); n],
+            x,
+            mesh,
+            material,
+            rayleigh,
+            elements,
+            masses,
+            fixed: is_fixed,
+            dofs,
+            system,
+        })
+    }
+
+    /// The mesh (rest configuration).
+    pub fn mesh(&self) -> &TetMesh {
+        &self.mesh
+    }
+
+    /// The material.
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+
+    /// The Rayleigh damping coefficients.
+    pub fn rayleigh(&self) -> Rayleigh {
+        self.rayleigh
+    }
+
+    /// Per-element rest data (gradients, volumes, stiffness blocks), in mesh element order.
+    pub fn elements(&self) -> &[TetElement] {
+        &self.elements
+    }
+
+    /// Lumped node masses (kg), one per node: each element gives `rho V_e / 4` to each node.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// Whether `node` is fixed (`false` for out-of-range indices).
+    pub fn is_fixed(&self, node: usize) -> bool {
+        self.fixed.get(node).copied().unwrap_or(false)
+    }
+
+    /// Number of reduced (free) DOFs: 3 per free node.
+    pub fn dof_count(&self) -> usize {
+        self.dofs.dim()
+    }
+
+    /// First reduced DOF of `node` (then `+1`, `+2` for `y`, `z`), `None` for fixed nodes.
+    pub fn dof_of_node(&self, node: usize) -> Option<usize> {
+        self.dofs.dof_of_node(node)
+    }
+
+    /// Free nodes in reduced order: the node owning reduced DOFs `3 k..3 k + 3` is
+    /// `free_nodes()[k]`.
+    pub fn free_nodes(&self) -> &[usize] {
+        self.dofs.free_nodes()
+    }
+
+    /// Stored entries of the lower triangle of the reduced system matrix, and of its Cholesky
+    /// factor.
+    pub fn matrix_nnz(&self) -> (usize, usize) {
+        (
+            self.system.pattern().nnz(),
+            self.system.cholesky.factor_nnz(),
+        )
+    }
+
+    /// Whether the factorisation uses faer's supernodal kernel.
+    pub fn is_supernodal(&self) -> bool {
+        self.system.cholesky.is_supernodal()
+    }
+
+    /// Current node positions (m, world frame).
+    pub fn positions(&self) -> &[Vector3<f64>] {
+        &self.x
+    }
+
+    /// Current node velocities (m/s, world frame).
+    pub fn velocities(&self) -> &[Vector3<f64>] {
+        &self.v
+    }
+
+    /// Replaces the node positions (m), fixed nodes included (they then stay at their new place).
+    /// Cancels a step in progress.
+    pub fn set_positions(&mut self, positions: &[Vector3<f64>]) -> Result<()> {
+        check_node_vectors("positions", positions, self.x.len())?;
+        self.x.copy_from_slice(positions);
+        self.step.cancel();
+        Ok(())
+    }
+
+    /// Replaces the node velocities (m/s); fixed nodes' entries are ignored (kept at zero).
+    /// Cancels a step in progress.
+    pub fn set_velocities(&mut self, velocities: &[Vector3<f64>]) -> Result<()> {
+        check_node_vectors("velocities", velocities, self.v.len())?;
+        for (n, (v, new)) in self.v.iter_mut().zip(velocities).enumerate() {
+            *v = if self.fixed[n] {
+                Vector3::zeros()
+            } else {
+                *new
+            };
+        }
+        self.step.cancel();
+        Ok(())
+    }
+
+    /// Internal elastic forces (N, per node) at the current positions: co-rotational
+    /// `-R K_e (R^T x - X)` summed over elements, or the linear `-K_e (x - X)` when
+    /// `corotational` is false. Fixed nodes get their reaction share too.
+    pub fn internal_forces(&mut self, corotational: bool) -> Result<Vec<Vector3<f64>>> {
+        let mut out = vec![Vector3::zeros(); self.x.len()];
+        self.internal_forces_into(corotational, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`Tissue::internal_forces`], writing into `out` (one entry per node, overwritten).
+    pub fn internal_forces_into(
+        &mut self,
+        corotational: bool,
+        out: &mut [Vector3<f64>],
+    ) -> Result<()> {
+        if out.len() != self.x.len() {
+            return Err(NeedlersError::invalid(
+                "out.len()",
+                out.len(),
+                &format!("one entry per node ({})", self.x.len()),
+            ));
+        }
+        if corotational {
+            compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+        } else {
+            self.rotations.fill(Matrix3::identity());
+        }
+        out.fill(Vector3::zeros());
+        for (e, r) in self.elements.iter().zip(&self.rotations) {
+            e.add_force(r, &self.x, 0.0, &self.v, out);
+        }
+        Ok(())
+    }
+
+    /// Strain energy (J) of the linear model at the current positions.
+    pub fn linear_energy(&self) -> f64 {
+        self.elements.iter().map(|e| e.linear_energy(&self.x)).sum()
+    }
+}
+
+/// Polar rotations of every element at positions `x`; [`NeedlersError::Diverged`] on non-finite
+/// positions.
+pub(super) fn compute_rotations(
+    elements: &[TetElement],
+    x: &[Vector3<f64>],
+    out: &mut [Matrix3<f64>],
+) -> Result<()> {
+    for (i, (e, r)) in elements.iter().zip(out.iter_mut()).enumerate() {
+        *r = e.rotation(x).ok_or_else(|| {
+            NeedlersError::Diverged(format!("element {i} has non-finite node positions"))
+        })?;
+    }
+    Ok(())
+}
+
+/// [`NeedlersError::Diverged`] naming the first non-finite node or inverted element of `x`.
+pub(super) fn check_configuration(elements: &[TetElement], x: &[Vector3<f64>]) -> Result<()> {
+    if let Some(n) = x.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        return Err(NeedlersError::Diverged(format!(
+            "node {n} has a non-finite position {:?}",
+            x[n].as_slice()
+        )));
+    }
+    for (i, e) in elements.iter().enumerate() {
+        let volume = signed_volume(e.nodes.map(|n| x[n]));
+        if volume <= 0.0 {
+            return Err(NeedlersError::Diverged(format!(
+                "element {i} inverted: signed volume {volume:e} m^3 (rest {:e} m^3)",
+                e.volume
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Checks a per-node vector input: length and finiteness.
+pub(super) fn check_node_vectors(name: &str, values: &[Vector3<f64>], n: usize) -> Result<()> {
+    if values.len() != n {
+        return Err(NeedlersError::invalid(
+            &format!("{name}.len()"),
+            values.len(),
+            &format!("one entry per node ({n})"),
+        ));
+    }
+    if let Some(i) = values.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        return Err(NeedlersError::invalid(
+            &format!("{name}[{i}]"),
+            format!("{:?}", values[i].as_slice()),
+            "finite values",
+        ));
+    }
+    Ok(())
+}

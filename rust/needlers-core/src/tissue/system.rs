@@ -1,0 +1,185 @@
+//! The reduced global system: DOF numbering of the free nodes, the sparse pattern with each
+//! element's slot map (computed once), assembly of `c_M M + c_K sum R K_e R^T`, Dirichlet
+//! projection and the reused Cholesky factorisation.
+
+use nalgebra::Matrix3;
+
+use super::element::TetElement;
+use crate::error::Result;
+use crate::sparse::{BlockPattern, FactorKind, SparseCholesky};
+
+/// Marks a block of an element that is not stored (fixed node, or upper triangle).
+const NO_SLOT: usize = usize::MAX;
+
+/// Free-node DOF numbering: free node `k` (in increasing node order) owns reduced DOFs
+/// `3 k .. 3 k + 3`; fixed nodes own none.
+#[derive(Debug, Clone)]
+pub struct DofMap {
+    reduced_of_node: Vec<Option<usize>>,
+    free_nodes: Vec<usize>,
+}
+
+impl DofMap {
+    /// Numbers the nodes with `fixed[n] == false`.
+    pub fn new(fixed: &[bool]) -> DofMap {
+        let mut reduced_of_node = vec![None; fixed.len()];
+        let mut free_nodes = Vec::new();
+        for (n, &is_fixed) in fixed.iter().enumerate() {
+            if !is_fixed {
+                reduced_of_node[n] = Some(free_nodes.len());
+                free_nodes.push(n);
+            }
+        }
+        DofMap {
+            reduced_of_node,
+            free_nodes,
+        }
+    }
+
+    /// First reduced DOF (`x`; then `y`, `z`) of `node`, or `None` for a fixed or unknown node.
+    pub fn dof_of_node(&self, node: usize) -> Option<usize> {
+        self.reduced_of_node
+            .get(node)
+            .copied()
+            .flatten()
+            .map(|k| 3 * k)
+    }
+
+    /// Free nodes in reduced order.
+    pub fn free_nodes(&self) -> &[usize] {
+        &self.free_nodes
+    }
+
+    /// Number of reduced DOFs (`3 x` free nodes).
+    pub fn dim(&self) -> usize {
+        3 * self.free_nodes.len()
+    }
+}
+
+/// Assembled values of the reduced system matrix and its factorisation.
+#[derive(Debug)]
+pub struct ReducedSystem {
+    pattern: BlockPattern,
+    /// Per element and node pair `(a, b)`: the slot of the first stored entry of each of the
+    /// block's three columns, or [`NO_SLOT`].
+    block_slots: Vec<[[[usize; 3]; 4]; 4]>,
+    /// Slot of each reduced DOF's diagonal entry.
+    diag_slots: Vec<usize>,
+    /// Lower-triangle values, in pattern order.
+    pub values: Vec<f64>,
+    pub cholesky: SparseCholesky,
+}
+
+impl ReducedSystem {
+    /// Computes the pattern, slot maps and symbolic factorisation for `elements` over `dofs`.
+    pub fn new(elements: &[TetElement], dofs: &DofMap, kind: FactorKind) -> Result<ReducedSystem> {
+        let reduced = |n: usize| dofs.dof_of_node(n).map(|d| d / 3);
+        let groups: Vec<Vec<usize>> = elements
+            .iter()
+            .map(|e| e.nodes.iter().filter_map(|&n| reduced(n)).collect())
+            .collect();
+        let pattern =
+            BlockPattern::from_groups(dofs.free_nodes().len(), groups.iter().map(Vec::as_slice));
+        let mut block_slots = Vec::with_capacity(elements.len());
+        for e in elements {
+            let mut slots = [[[NO_SLOT; 3]; 4]; 4];
+            for a in 0..4 {
+                for b in 0..4 {
+                    let (Some(ra), Some(rb)) = (reduced(e.nodes[a]), reduced(e.nodes[b])) else {
+                        continue;
+                    };
+                    if ra < rb {
+                        continue;
+                    }
+                    for c in 0..3 {
+                        let row = 3 * ra + if a == b { c } else { 0 };
+                        slots[a][b][c] = pattern.slot(row, 3 * rb + c).unwrap_or(NO_SLOT);
+                    }
+                }
+            }
+            block_slots.push(slots);
+        }
+        let diag_slots = (0..pattern.dim())
+            .map(|d| pattern.slot(d, d).unwrap_or(NO_SLOT))
+            .collect();
+        let cholesky = SparseCholesky::new(&pattern, kind)?;
+        Ok(ReducedSystem {
+            values: vec![0.0; pattern.nnz()],
+            pattern,
+            block_slots,
+            diag_slots,
+            cholesky,
+        })
+    }
+
+    /// The lower-triangular pattern.
+    pub fn pattern(&self) -> &BlockPattern {
+        &self.pattern
+    }
+
+    /// Writes `c_m M + c_k sum_e R_e K_e R_e^T` into `values` (no allocation). `masses` are the
+    /// lumped node masses (kg, per global node), `rotations` one per element.
+    pub fn assemble(
+        &mut self,
+        elements: &[TetElement],
+        rotations: &[Matrix3<f64>],
+        dofs: &DofMap,
+        masses: &[f64],
+        c_m: f64,
+        c_k: f64,
+    ) {
+        self.values.fill(0.0);
+        for ((e, r), slots) in elements.iter().zip(rotations).zip(&self.block_slots) {
+            for a in 0..4 {
+                for b in 0..4 {
+                    if slots[a][b][0] == NO_SLOT {
+                        continue;
+                    }
+                    let block = r * e.stiffness[a][b] * r.transpose() * c_k;
+                    for c in 0..3 {
+                        let r0 = if a == b { c } else { 0 };
+                        let s = slots[a][b][c];
+                        for row in r0..3 {
+                            self.values[s + row - r0] += block[(row, c)];
+                        }
+                    }
+                }
+            }
+        }
+        if c_m != 0.0 {
+            for (k, &n) in dofs.free_nodes().iter().enumerate() {
+                for c in 0..3 {
+                    self.values[self.diag_slots[3 * k + c]] += c_m * masses[n];
+                }
+            }
+        }
+    }
+
+    /// Imposes `x_d = value_d` on the reduced DOFs with `mask[d]` set, keeping the pattern: the
+    /// known columns move to the right-hand side, rows and columns are zeroed and the diagonal
+    /// keeps its value `a_dd` with `rhs_d = a_dd value_d`, so the solution has exactly `value_d`.
+    pub fn apply_dirichlet(&mut self, mask: &[bool], value: &[f64], rhs: &mut [f64]) {
+        let (col_ptr, row_idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
+        for j in 0..self.pattern.dim() {
+            for s in col_ptr[j]..col_ptr[j + 1] {
+                let i = row_idx[s];
+                if i == j || !(mask[i] || mask[j]) {
+                    continue;
+                }
+                let a = self.values[s];
+                if mask[j] && !mask[i] {
+                    rhs[i] -= a * value[j];
+                }
+                if mask[i] && !mask[j] {
+                    rhs[j] -= a * value[i];
+                }
+                self.values[s] = 0.0;
+            }
+        }
+        for d in 0..self.pattern.dim() {
+            if mask[d] {
+                rhs[d] = self.values[self.diag_slots[d]] * value[d];
+            }
+        }
+    }
+}
