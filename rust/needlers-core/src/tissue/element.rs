@@ -117,6 +117,24 @@ impl TetElement {
         }
     }
 
+    /// Adds `-R K_e R^T dx_e` (N) to `out`: the tangent `df_e/dx` (with `dR/dx` dropped, as SOFA)
+    /// applied to the node displacements `dx` (m, indexed by global node).
+    pub fn add_tangent_product(
+        &self,
+        r: &Matrix3<f64>,
+        dx: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) {
+        let local = self.nodes.map(|n| r.tr_mul(&dx[n]));
+        for i in 0..4 {
+            let mut f = Vector3::zeros();
+            for j in 0..4 {
+                f += self.stiffness[i][j] * local[j];
+            }
+            out[self.nodes[i]] -= r * f;
+        }
+    }
+
     /// Strain energy (J) of the linear model, `1/2 u^T K_e u` with `u = x_e - X_e`.
     pub fn linear_energy(&self, x: &[Vector3<f64>]) -> f64 {
         let u = [0, 1, 2, 3].map(|j| x[self.nodes[j]] - self.rest[j]);

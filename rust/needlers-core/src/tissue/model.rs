@@ -247,6 +247,25 @@ impl Tissue {
         Ok(())
     }
 
+    /// The co-rotational tangent applied to `dx` (m, per node): `out = -sum_e R_e K_e R_e^T dx_e`
+    /// (N), rotations at the current positions (the `dR/dx` term dropped, as SOFA).
+    pub fn tangent_product(&mut self, dx: &[Vector3<f64>], out: &mut [Vector3<f64>]) -> Result<()> {
+        check_node_vectors("dx", dx, self.x.len())?;
+        if out.len() != self.x.len() {
+            return Err(NeedlersError::invalid(
+                "out.len()",
+                out.len(),
+                &format!("one entry per node ({})", self.x.len()),
+            ));
+        }
+        compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+        out.fill(Vector3::zeros());
+        for (e, r) in self.elements.iter().zip(&self.rotations) {
+            e.add_tangent_product(r, dx, out);
+        }
+        Ok(())
+    }
+
     /// Strain energy (J) of the linear model at the current positions.
     pub fn linear_energy(&self) -> f64 {
         self.elements.iter().map(|e| e.linear_energy(&self.x)).sum()
