@@ -5,5 +5,8 @@
 
 pub mod control;
 pub mod error;
+pub mod mesh;
+pub mod sparse;
+pub mod tissue;
 
 pub use error::{NeedlersError, Result};
