@@ -10,7 +10,11 @@ pub type Result<T> = std::result::Result<T, NeedlersError>;
 pub enum NeedlersError {
     /// A parameter is out of its valid range or has the wrong size.
     #[error("invalid parameter `{name}`: got {got}, expected {expected}")]
-    InvalidParameter { name: String, got: String, expected: String },
+    InvalidParameter {
+        name: String,
+        got: String,
+        expected: String,
+    },
     /// A mesh is malformed (index out of range, degenerate or inverted element).
     #[error("invalid mesh: {0}")]
     InvalidMesh(String),

@@ -7,7 +7,11 @@ use needlers_core::NeedlersError;
 const LIMIT_M: f64 = 2e-4;
 
 fn weights() -> QpWeights {
-    QpWeights { entry_weight: 0.5, regularisation: 1e-3, step_limit_m: LIMIT_M }
+    QpWeights {
+        entry_weight: 0.5,
+        regularisation: 1e-3,
+        step_limit_m: LIMIT_M,
+    }
 }
 
 fn input(error_m: Vector3<f64>) -> QpInput {
@@ -40,7 +44,10 @@ fn large_errors_saturate_at_the_speed_limit_and_satisfy_kkt() {
     let outcome = qp.solve(&data);
     assert_eq!(outcome.status, QpStatus::Solved);
     assert!(outcome.command_m.amax() <= LIMIT_M);
-    assert!((outcome.command_m.amax() - LIMIT_M).abs() < 1e-12, "should sit on the box");
+    assert!(
+        (outcome.command_m.amax() - LIMIT_M).abs() < 1e-12,
+        "should sit on the box"
+    );
     let kkt = qp.kkt_residual(&data, &outcome.command_m);
     assert!(kkt < 1e-8, "KKT residual {kkt:e}");
     // A perturbed command inside the box is no better.
@@ -72,9 +79,27 @@ fn non_finite_data_falls_back_to_hold_and_is_counted() {
 #[test]
 fn bad_weights_name_the_key() {
     let cases = [
-        (QpWeights { entry_weight: -1.0, ..weights() }, "controller.entry_weight"),
-        (QpWeights { regularisation: 0.0, ..weights() }, "controller.regularisation"),
-        (QpWeights { step_limit_m: f64::NAN, ..weights() }, "controller.step_limit_m"),
+        (
+            QpWeights {
+                entry_weight: -1.0,
+                ..weights()
+            },
+            "controller.entry_weight",
+        ),
+        (
+            QpWeights {
+                regularisation: 0.0,
+                ..weights()
+            },
+            "controller.regularisation",
+        ),
+        (
+            QpWeights {
+                step_limit_m: f64::NAN,
+                ..weights()
+            },
+            "controller.step_limit_m",
+        ),
     ];
     for (bad, key) in cases {
         match CommandQp::new(bad) {

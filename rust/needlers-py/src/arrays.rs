@@ -19,7 +19,11 @@ pub fn to_vectors(name: &str, array: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec
             "shape (N, 3)",
         )));
     }
-    Ok(view.rows().into_iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect())
+    Ok(view
+        .rows()
+        .into_iter()
+        .map(|r| Vector3::new(r[0], r[1], r[2]))
+        .collect())
 }
 
 /// Reads an `(M, 4)` int64 array of node indices.

@@ -23,7 +23,9 @@ pub fn box_mesh<'py>(
 
 fn tets_array<'py>(py: Python<'py>, tets: &[[usize; 4]]) -> Bound<'py, PyArray2<i64>> {
     let flat: Vec<i64> = tets.iter().flat_map(|t| t.map(|n| n as i64)).collect();
-    Array2::from_shape_vec((tets.len(), 4), flat).unwrap_or_else(|_| Array2::zeros((0, 4))).into_pyarray(py)
+    Array2::from_shape_vec((tets.len(), 4), flat)
+        .unwrap_or_else(|_| Array2::zeros((0, 4)))
+        .into_pyarray(py)
 }
 
 /// The tissue model; see `needlers.Tissue` for the documented Python API.
@@ -47,10 +49,19 @@ impl PyTissue {
         rayleigh_stiffness: f64,
     ) -> PyResult<Self> {
         let mesh = TetMesh::new(to_vectors("nodes", &nodes)?, to_tets("tets", &tets)?).py_err()?;
-        let material = Material { young_pa, poisson, density_kg_m3 };
-        let rayleigh = Rayleigh { mass: rayleigh_mass, stiffness: rayleigh_stiffness };
+        let material = Material {
+            young_pa,
+            poisson,
+            density_kg_m3,
+        };
+        let rayleigh = Rayleigh {
+            mass: rayleigh_mass,
+            stiffness: rayleigh_stiffness,
+        };
         let fixed = to_indices("fixed", &fixed)?;
-        Ok(Self { inner: Tissue::new(mesh, material, &fixed, rayleigh).py_err()? })
+        Ok(Self {
+            inner: Tissue::new(mesh, material, &fixed, rayleigh).py_err()?,
+        })
     }
 
     /// Static displacements (N, 3) [m] under nodal forces, optionally with prescribed components.
@@ -71,13 +82,22 @@ impl PyTissue {
             let nodes = to_indices("prescribed_nodes", &nodes)?;
             let values = to_vectors("prescribed_displacements_m", &values)?;
             let axes: Vec<[bool; 3]> = match prescribed_axes {
-                Some(mask) => mask.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect(),
+                Some(mask) => mask
+                    .as_array()
+                    .rows()
+                    .into_iter()
+                    .map(|r| [r[0], r[1], r[2]])
+                    .collect(),
                 None => vec![[true; 3]; nodes.len()],
             };
             load.prescribed = nodes
                 .iter()
                 .zip(values.iter().zip(axes.iter()))
-                .map(|(&node, (&displacement_m, &axes))| Prescribed { node, displacement_m, axes })
+                .map(|(&node, (&displacement_m, &axes))| Prescribed {
+                    node,
+                    displacement_m,
+                    axes,
+                })
                 .collect();
         }
         let inner = &mut self.inner;
@@ -86,26 +106,40 @@ impl PyTissue {
                 if corotational {
                     inner.solve_static_corotational(&load, tol, max_iter)
                 } else {
-                    inner.solve_static_linear(&load).map(|d| needlers_core::tissue::StaticSolution {
-                        displacements: d,
-                        iterations: 1,
-                        relative_increment: 0.0,
+                    inner.solve_static_linear(&load).map(|d| {
+                        needlers_core::tissue::StaticSolution {
+                            displacements: d,
+                            iterations: 1,
+                            relative_increment: 0.0,
+                        }
                     })
                 }
             })
             .py_err()?;
-        Ok((from_vectors(py, &solution.displacements), solution.iterations))
+        Ok((
+            from_vectors(py, &solution.displacements),
+            solution.iterations,
+        ))
     }
 
     /// One backward-Euler step of `dt_s` seconds under external nodal forces (N, 3) [N].
-    fn step(&mut self, py: Python<'_>, dt_s: f64, forces_n: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        dt_s: f64,
+        forces_n: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<()> {
         let forces = to_vectors("forces_n", &forces_n)?;
         let inner = &mut self.inner;
         py.detach(|| inner.step(dt_s, &forces)).py_err()
     }
 
     /// One quasi-static step (`K dx = f`, no inertia) under external nodal forces (N, 3) [N].
-    fn quasi_static_step(&mut self, py: Python<'_>, forces_n: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+    fn quasi_static_step(
+        &mut self,
+        py: Python<'_>,
+        forces_n: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<()> {
         let forces = to_vectors("forces_n", &forces_n)?;
         let inner = &mut self.inner;
         py.detach(|| inner.quasi_static_step(&forces)).py_err()
@@ -113,7 +147,11 @@ impl PyTissue {
 
     /// Internal elastic forces (N, 3) [N] at the current positions.
     #[pyo3(signature = (corotational=true))]
-    fn internal_forces<'py>(&mut self, py: Python<'py>, corotational: bool) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn internal_forces<'py>(
+        &mut self,
+        py: Python<'py>,
+        corotational: bool,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let forces = self.inner.internal_forces(corotational).py_err()?;
         Ok(from_vectors(py, &forces))
     }
@@ -126,7 +164,9 @@ impl PyTissue {
 
     #[setter(positions)]
     fn set_positions(&mut self, positions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
-        self.inner.set_positions(&to_vectors("positions", &positions)?).py_err()
+        self.inner
+            .set_positions(&to_vectors("positions", &positions)?)
+            .py_err()
     }
 
     /// Current node velocities (N, 3) [m/s].
@@ -137,7 +177,9 @@ impl PyTissue {
 
     #[setter(velocities)]
     fn set_velocities(&mut self, velocities: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
-        self.inner.set_velocities(&to_vectors("velocities", &velocities)?).py_err()
+        self.inner
+            .set_velocities(&to_vectors("velocities", &velocities)?)
+            .py_err()
     }
 
     /// Lumped nodal masses (N,) [kg].
@@ -158,4 +200,3 @@ impl PyTissue {
         self.inner.dof_count()
     }
 }
-

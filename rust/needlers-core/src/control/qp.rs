@@ -10,7 +10,9 @@
 //! `c = -J_tip^T e + w_ent J_ent^T g_ent`.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
 use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
 
 use crate::error::{NeedlersError, Result};
@@ -30,13 +32,32 @@ impl QpWeights {
     /// Checks every weight, naming the offending one.
     pub fn validate(&self) -> Result<()> {
         let checks = [
-            ("controller.entry_weight", self.entry_weight, self.entry_weight >= 0.0, ">= 0"),
-            ("controller.regularisation", self.regularisation, self.regularisation > 0.0, "> 0"),
-            ("controller.step_limit_m", self.step_limit_m, self.step_limit_m > 0.0, "> 0"),
+            (
+                "controller.entry_weight",
+                self.entry_weight,
+                self.entry_weight >= 0.0,
+                ">= 0",
+            ),
+            (
+                "controller.regularisation",
+                self.regularisation,
+                self.regularisation > 0.0,
+                "> 0",
+            ),
+            (
+                "controller.step_limit_m",
+                self.step_limit_m,
+                self.step_limit_m > 0.0,
+                "> 0",
+            ),
         ];
         for (name, value, ok, expected) in checks {
             if !value.is_finite() || !ok {
-                return Err(NeedlersError::invalid(name, value, &format!("a finite value {expected}")));
+                return Err(NeedlersError::invalid(
+                    name,
+                    value,
+                    &format!("a finite value {expected}"),
+                ));
             }
         }
         Ok(())
@@ -90,7 +111,10 @@ impl CommandQp {
     /// A QP with validated weights.
     pub fn new(weights: QpWeights) -> Result<Self> {
         weights.validate()?;
-        Ok(Self { weights, status_counts: [0; 3] })
+        Ok(Self {
+            weights,
+            status_counts: [0; 3],
+        })
     }
 
     /// The weights in use.
@@ -106,7 +130,8 @@ impl CommandQp {
         let p = jt.transpose() * jt
             + w.entry_weight * je.transpose() * je
             + w.regularisation * Matrix3::identity();
-        let c = -jt.transpose() * input.tip_error_m + w.entry_weight * je.transpose() * input.entry_gap_m;
+        let c = -jt.transpose() * input.tip_error_m
+            + w.entry_weight * je.transpose() * input.entry_gap_m;
         (p, c)
     }
 
@@ -114,7 +139,11 @@ impl CommandQp {
     pub fn solve(&mut self, input: &QpInput) -> QpOutcome {
         let (p, c) = self.objective(input);
         let outcome = match self.solve_clarabel(&p, &c) {
-            Some((command_m, iterations)) => QpOutcome { command_m, status: QpStatus::Solved, iterations },
+            Some((command_m, iterations)) => QpOutcome {
+                command_m,
+                status: QpStatus::Solved,
+                iterations,
+            },
             None => self.fallback(&p, &c),
         };
         let slot = match outcome.status {
@@ -136,26 +165,45 @@ impl CommandQp {
             3,
             vec![0, 1, 3, 6],
             vec![0, 0, 1, 0, 1, 2],
-            vec![p[(0, 0)], p[(0, 1)], p[(1, 1)], p[(0, 2)], p[(1, 2)], p[(2, 2)]],
+            vec![
+                p[(0, 0)],
+                p[(0, 1)],
+                p[(1, 1)],
+                p[(0, 2)],
+                p[(1, 2)],
+                p[(2, 2)],
+            ],
         );
         // Solve for x = dq / limit so the box is [-1, 1] and the data are O(1): commands of 1e-4 m would
         // otherwise sit below Clarabel's absolute tolerances. Dividing the objective by limit^2 keeps P.
         let limit = self.weights.step_limit_m;
         let c_scaled = c / limit;
         // Box |x_i| <= 1 as [I; -I] x + s = 1, s >= 0.
-        let a =
-            CscMatrix::new(6, 3, vec![0, 2, 4, 6], vec![0, 3, 1, 4, 2, 5], vec![1., -1., 1., -1., 1., -1.]);
+        let a = CscMatrix::new(
+            6,
+            3,
+            vec![0, 2, 4, 6],
+            vec![0, 3, 1, 4, 2, 5],
+            vec![1., -1., 1., -1., 1., -1.],
+        );
         let b = vec![1.0; 6];
         let cones = [NonnegativeConeT(6)];
-        let settings = DefaultSettingsBuilder::default().verbose(false).build().ok()?;
-        let mut solver = DefaultSolver::new(&p_upper, c_scaled.as_slice(), &a, &b, &cones, settings).ok()?;
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .build()
+            .ok()?;
+        let mut solver =
+            DefaultSolver::new(&p_upper, c_scaled.as_slice(), &a, &b, &cones, settings).ok()?;
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 let x = &solver.solution.x;
                 // Interior-point iterates sit a hair inside the box; clamp so the limit holds exactly.
                 let command = Vector3::new(x[0], x[1], x[2]).map(|v| v.clamp(-1.0, 1.0) * limit);
-                command.iter().all(|v| v.is_finite()).then_some((command, solver.solution.iterations))
+                command
+                    .iter()
+                    .all(|v| v.is_finite())
+                    .then_some((command, solver.solution.iterations))
             }
             _ => None,
         }
@@ -167,10 +215,22 @@ impl CommandQp {
         match unconstrained {
             Some(x) if x.iter().all(|v| v.is_finite()) => {
                 let largest = x.amax();
-                let scale = if largest > limit { limit / largest } else { 1.0 };
-                QpOutcome { command_m: x * scale, status: QpStatus::FallbackScaled, iterations: 0 }
+                let scale = if largest > limit {
+                    limit / largest
+                } else {
+                    1.0
+                };
+                QpOutcome {
+                    command_m: x * scale,
+                    status: QpStatus::FallbackScaled,
+                    iterations: 0,
+                }
             }
-            _ => QpOutcome { command_m: Vector3::zeros(), status: QpStatus::FallbackHold, iterations: 0 },
+            _ => QpOutcome {
+                command_m: Vector3::zeros(),
+                status: QpStatus::FallbackHold,
+                iterations: 0,
+            },
         }
     }
 
