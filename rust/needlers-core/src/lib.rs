@@ -4,5 +4,6 @@
 //! the foam's top face is the plane `z = 0`.
 
 pub mod error;
+pub mod needle;
 
 pub use error::{NeedlersError, Result};
