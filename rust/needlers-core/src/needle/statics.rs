@@ -29,9 +29,11 @@ impl Needle {
     ///
     /// Each Newton iteration solves `S dq = f_int + f_ext` with the material co-rotational
     /// tangent `S` (SPD, banded Cholesky) and updates positions additively and orientations by
-    /// `q <- exp(dw) q`. Without the geometric stiffness the convergence is linear, not quadratic,
-    /// far from the rest state, so large deflections need tens of iterations; if a load level
-    /// does not converge in `max_iter` iterations the load increment is halved (down to 1/1024).
+    /// `q <- exp(dw) q`. The tangent omits the geometric stiffness, so convergence is linear
+    /// rather than quadratic far from rest; it is still fast because `B^T k B` already carries the
+    /// frame rotation (the elastica at `P L^2 / E I = 1` converges in about 11 iterations with 30
+    /// elements). If a load level does not converge in `max_iter` iterations the load increment
+    /// is halved (down to 1/1024); a non-positive pivot is reported as `NeedlersError::Solver`.
     /// Converged when `|r| <= max(tol * max(|f_ext|, E I / L^2), f_round)`, where `f_round` is
     /// the floating-point resolution of the internal force (about 1e-9 N for the default needle,
     /// set by the axial stiffness times one ulp of a position).
