@@ -6,6 +6,7 @@
 pub mod control;
 pub mod error;
 pub mod mesh;
+pub mod needle;
 pub mod sparse;
 pub mod tissue;
 
