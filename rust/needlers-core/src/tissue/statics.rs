@@ -85,7 +85,8 @@ impl Tissue {
 
     /// Co-rotational static solve: Newton iterations on `f_int(x) + f_ext = 0` from the rest
     /// configuration with the tangent `sum R K_e R^T` (the `dR/dx` term dropped, as SOFA).
-    /// Converged when `max|dx| <= tol max|u|`; [`NeedlersError::Solver`] after `max_iter`
+    /// Converged when `max|dx| <= tol max|u|` or `max|dx|` is below the round-off level of the
+    /// positions (`64 eps max|X|`); [`NeedlersError::Solver`] after `max_iter`
     /// iterations without convergence, [`NeedlersError::Diverged`] on an inverted element.
     pub fn solve_static_corotational(
         &mut self,
@@ -152,6 +153,8 @@ impl Tissue {
         let mut y = rest.to_vec();
         let mut dirichlet = vec![0.0; dim];
         let mut relative_increment = f64::INFINITY;
+        // Positions carry absolute round-off of about eps |X|: increments below it are noise.
+        let roundoff = 64.0 * f64::EPSILON * rest.iter().map(|p| p.amax()).fold(0.0, f64::max);
         for iteration in 1..=max_iter {
             if corotational {
                 compute_rotations(&self.elements, &y, &mut self.rotations)?;
@@ -192,7 +195,7 @@ impl Tissue {
                 check_configuration(&self.elements, &y)?;
             }
             relative_increment = if u_max > 0.0 { dx_max / u_max } else { 0.0 };
-            if !corotational || relative_increment <= tol {
+            if !corotational || dx_max <= tol * u_max || dx_max <= roundoff {
                 let displacements = y.iter().zip(rest).map(|(a, b)| a - b).collect();
                 return Ok(StaticSolution {
                     displacements,
