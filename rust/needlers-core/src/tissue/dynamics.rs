@@ -20,6 +20,8 @@
 //! → any number of [`Tissue::solve_with_factor`] / [`Tissue::apply_correction`] →
 //! [`Tissue::commit`]. [`Tissue::step`] runs them without corrections.
 
+use std::time::Instant;
+
 use nalgebra::Vector3;
 
 use super::model::{check_configuration, check_node_vectors, compute_rotations, Tissue};
@@ -38,6 +40,35 @@ enum Mode {
     QuasiStatic,
 }
 
+/// Wall-clock durations (s) of the phases of the last step, for profiling.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepTimings {
+    /// Polar rotations of every element.
+    pub rotations_s: f64,
+    /// Writing the system matrix values.
+    pub assembly_s: f64,
+    /// Numeric Cholesky factorisation.
+    pub factorization_s: f64,
+    /// Element forces and right-hand side.
+    pub rhs_s: f64,
+    /// Triangular solves of the free motion.
+    pub solve_s: f64,
+    /// Divergence check and state update.
+    pub commit_s: f64,
+}
+
+impl StepTimings {
+    /// Sum of all phases (s).
+    pub fn total_s(&self) -> f64 {
+        self.rotations_s
+            + self.assembly_s
+            + self.factorization_s
+            + self.rhs_s
+            + self.solve_s
+            + self.commit_s
+    }
+}
+
 /// Buffers of the step in progress.
 #[derive(Debug)]
 pub(crate) struct StepState {
@@ -47,6 +78,7 @@ pub(crate) struct StepState {
     increment: Vec<f64>,
     next_x: Vec<Vector3<f64>>,
     next_v: Vec<Vector3<f64>>,
+    timings: StepTimings,
 }
 
 impl StepState {
@@ -58,6 +90,7 @@ impl StepState {
             increment: vec![0.0; dofs],
             next_x: vec![Vector3::zeros(); nodes],
             next_v: vec![Vector3::zeros(); nodes],
+            timings: StepTimings::default(),
         }
     }
 
@@ -92,7 +125,9 @@ impl Tissue {
     fn assemble_phase(&mut self, mode: Mode, f_ext: &[Vector3<f64>]) -> Result<()> {
         check_node_vectors("external_forces_n", f_ext, self.x.len())?;
         self.step.cancel();
+        let t0 = Instant::now();
         compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+        let t1 = Instant::now();
         let (r_m, r_k) = (self.rayleigh.mass, self.rayleigh.stiffness);
         let (c_m, c_k, c_v, scale) = match mode {
             Mode::Dynamic { dt: h } => (1.0 + h * r_m, h * (h + r_k), h + r_k, h),
@@ -101,7 +136,9 @@ impl Tissue {
         let (elements, rotations, dofs) = (&self.elements, &self.rotations, &self.dofs);
         self.system
             .assemble(elements, rotations, dofs, &self.masses, c_m, c_k);
+        let t2 = Instant::now();
         self.system.cholesky.factorize(&self.system.values)?;
+        let t3 = Instant::now();
         // f(x_t) + (h + r_K) K v_t in one element pass.
         self.force.copy_from_slice(f_ext);
         for (e, r) in self.elements.iter().zip(&self.rotations) {
@@ -116,6 +153,13 @@ impl Tissue {
             let b = scale * (self.force[n] - damping_m * self.masses[n] * self.v[n]);
             self.step.rhs[3 * k..3 * k + 3].copy_from_slice(b.as_slice());
         }
+        self.step.timings = StepTimings {
+            rotations_s: (t1 - t0).as_secs_f64(),
+            assembly_s: (t2 - t1).as_secs_f64(),
+            factorization_s: (t3 - t2).as_secs_f64(),
+            rhs_s: t3.elapsed().as_secs_f64(),
+            ..StepTimings::default()
+        };
         self.step.mode = mode;
         self.step.phase = Phase::Assembled;
         Ok(())
@@ -129,11 +173,13 @@ impl Tissue {
                 "free_motion called before assemble_step".into(),
             ));
         }
+        let t0 = Instant::now();
         self.step.increment.copy_from_slice(&self.step.rhs);
         self.system
             .cholesky
             .solve_in_place(&mut self.step.increment)?;
         self.update_prediction();
+        self.step.timings.solve_s = t0.elapsed().as_secs_f64();
         self.step.phase = Phase::Solved;
         Ok(())
     }
@@ -190,6 +236,7 @@ impl Tissue {
                 "commit called before free_motion".into(),
             ));
         }
+        let t0 = Instant::now();
         check_configuration(&self.elements, &self.step.next_x)?;
         if let Some(n) = self
             .step
@@ -204,6 +251,7 @@ impl Tissue {
         self.x.copy_from_slice(&self.step.next_x);
         self.v.copy_from_slice(&self.step.next_v);
         self.step.phase = Phase::Idle;
+        self.step.timings.commit_s = t0.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -219,6 +267,11 @@ impl Tissue {
         self.assemble_quasi_static(external_forces_n)?;
         self.free_motion()?;
         self.commit()
+    }
+
+    /// Durations of the phases of the last (or current) step.
+    pub fn last_step_timings(&self) -> StepTimings {
+        self.step.timings
     }
 
     /// Right-hand side `b` of the current step (reduced DOFs; N s dynamic, N quasi-static).

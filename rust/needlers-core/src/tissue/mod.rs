@@ -12,6 +12,7 @@ mod polar;
 mod statics;
 mod system;
 
+pub use dynamics::StepTimings;
 pub use element::TetElement;
 pub use material::{Material, Rayleigh};
 pub use model::Tissue;
