@@ -24,6 +24,10 @@ pub enum NeedlersError {
     /// A simulation produced non-finite values or an inverted element.
     #[error("simulation diverged: {0}")]
     Diverged(String),
+    /// A scene configuration file is malformed, names an unknown key or holds an out-of-range value;
+    /// the message names the full key (for example `tissue.young_pa`).
+    #[error("invalid configuration: {0}")]
+    Config(String),
 }
 
 impl NeedlersError {

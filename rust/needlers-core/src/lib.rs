@@ -3,6 +3,7 @@
 //! Units are SI throughout (m, s, kg, N, Pa, rad). The world frame has `z` pointing into the tissue;
 //! the foam's top face is the plane `z = 0`.
 
+pub mod constraints;
 pub mod error;
 
 pub use error::{NeedlersError, Result};
