@@ -5,5 +5,6 @@
 
 pub mod constraints;
 pub mod error;
+pub mod scene;
 
 pub use error::{NeedlersError, Result};

@@ -1,0 +1,118 @@
+//! The whole scene: parsing (strict or over the defaults), validation and writing back.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use toml::Table;
+
+use super::error::ConfigError;
+use super::schema::{check_keys, coerce_integers, deep_merge, wrong_type};
+use super::sections::{
+    ControllerConfig, InteractionConfig, NeedleConfig, SimulationConfig, TissueConfig,
+    TrajectoryConfig,
+};
+use super::validate::validate;
+use crate::constraints::SolverSettings;
+
+/// The built-in default scene, shipped with the crate.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("default_scene.toml");
+
+const DEFAULT_NAME: &str = "built-in default scene";
+
+/// A complete needle-insertion scene (SI units; see `default_scene.toml` for every default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// The foam block.
+    pub tissue: TissueConfig,
+    /// The needle.
+    pub needle: NeedleConfig,
+    /// Needle-tissue constraints.
+    pub interaction: InteractionConfig,
+    /// Time stepping.
+    pub simulation: SimulationConfig,
+    /// Inverse controller.
+    pub controller: ControllerConfig,
+    /// Target trajectories.
+    pub trajectory: TrajectoryConfig,
+}
+
+/// Parses TOML text into a table, reporting syntax errors with their location.
+fn parse_table(text: &str, source_name: &str) -> Result<Table, ConfigError> {
+    text.parse::<Table>().map_err(|e| ConfigError::Syntax {
+        source_name: source_name.to_string(),
+        message: e.to_string(),
+    })
+}
+
+impl SceneConfig {
+    /// The built-in default scene (parsed from [`DEFAULT_SCENE_TOML`] and validated).
+    pub fn default_scene() -> Result<Self, ConfigError> {
+        Self::from_table(parse_table(DEFAULT_SCENE_TOML, DEFAULT_NAME)?)
+    }
+
+    /// Parses a *complete* scene: every key of the default scene must be present (a missing one
+    /// is [`ConfigError::MissingKey`]), none other may be, and every value must be in range.
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        Self::parse(text, "configuration", false)
+    }
+
+    /// Parses a user document and deep-merges it over the default scene, so it may set only the
+    /// keys it changes (for example just `[tissue] young_pa = 50000`), then validates the result.
+    pub fn from_toml_with_defaults(user_toml: &str) -> Result<Self, ConfigError> {
+        Self::parse(user_toml, "user configuration", true)
+    }
+
+    /// Reads `path` and applies [`SceneConfig::from_toml_with_defaults`]; errors name the file.
+    pub fn from_path_with_defaults(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::parse(&text, &path.display().to_string(), true)
+    }
+
+    fn parse(text: &str, source_name: &str, over_defaults: bool) -> Result<Self, ConfigError> {
+        let schema = parse_table(DEFAULT_SCENE_TOML, DEFAULT_NAME)?;
+        let user = parse_table(text, source_name)?;
+        check_keys(&user, &schema, "", !over_defaults)?;
+        let mut doc = if over_defaults {
+            let mut merged = schema.clone();
+            deep_merge(&mut merged, user);
+            merged
+        } else {
+            user
+        };
+        coerce_integers(&mut doc, &schema);
+        Self::from_table(doc)
+    }
+
+    fn from_table(doc: Table) -> Result<Self, ConfigError> {
+        let config: SceneConfig = toml::Value::Table(doc)
+            .try_into()
+            .map_err(|e| wrong_type(&e))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every value's range (and the few cross-section relations: inner radius below the
+    /// outer, target depth inside the foam, trajectories within the foam's width).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        validate(self)
+    }
+
+    /// The exact configuration as a complete TOML document, which [`SceneConfig::from_toml`]
+    /// reads back to an equal value.
+    pub fn to_toml(&self) -> Result<String, ConfigError> {
+        toml::to_string(self).map_err(|e| ConfigError::Serialize(e.to_string()))
+    }
+
+    /// Constraint-solver settings from `[interaction]` (the direct bilateral path enabled).
+    pub fn solver_settings(&self) -> SolverSettings {
+        SolverSettings {
+            tolerance_m: self.interaction.solver_tolerance_m,
+            max_iterations: self.interaction.solver_max_iterations,
+            direct_bilateral: true,
+        }
+    }
+}

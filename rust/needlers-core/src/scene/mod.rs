@@ -1,0 +1,22 @@
+//! Scene configuration: the foam, the needle, their interaction, time stepping, the controller
+//! and the trajectories, read from TOML.
+//!
+//! The built-in default scene is `default_scene.toml` (shipped in the crate as
+//! [`DEFAULT_SCENE_TOML`]). A user file is deep-merged over it
+//! ([`SceneConfig::from_toml_with_defaults`]), so it names only what it changes; a complete file
+//! can be read strictly ([`SceneConfig::from_toml`]). Unknown keys, missing keys (strict mode),
+//! wrong types and out-of-range values are errors that name the full key (`tissue.poisson`).
+//! All values are SI with the unit in the key name.
+
+mod config;
+mod error;
+mod schema;
+mod sections;
+mod validate;
+
+pub use config::{SceneConfig, DEFAULT_SCENE_TOML};
+pub use error::ConfigError;
+pub use sections::{
+    ControllerConfig, FoamFace, InteractionConfig, NeedleConfig, SimulationConfig, TissueConfig,
+    TrajectoryConfig,
+};

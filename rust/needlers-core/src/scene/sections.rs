@@ -1,0 +1,144 @@
+//! The sections of a scene file; defaults are those of `default_scene.toml`.
+
+use serde::{Deserialize, Serialize};
+
+/// A face of the foam block (axis-aligned box; `top` is `z = 0`, `bottom` is `z = size_m[2]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoamFace {
+    /// `z = 0`, where the needle enters.
+    Top,
+    /// `z = size_m[2]`.
+    Bottom,
+    /// All four side faces (`x_min`, `x_max`, `y_min`, `y_max`).
+    Sides,
+    /// `x = -size_m[0] / 2`.
+    XMin,
+    /// `x = +size_m[0] / 2`.
+    XMax,
+    /// `y = -size_m[1] / 2`.
+    YMin,
+    /// `y = +size_m[1] / 2`.
+    YMax,
+}
+
+/// `[tissue]`: the foam block, meshed as a structured hexahedral grid split into tetrahedra.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TissueConfig {
+    /// Block extent along x, y, z (m); centred on the entry point in x and y. Default
+    /// `[0.1, 0.1, 0.14]`.
+    pub size_m: [f64; 3],
+    /// Hexahedral cells along x, y, z (6 tetrahedra each). Default `[8, 8, 12]` (1053 nodes).
+    pub cells: [usize; 3],
+    /// Young's modulus (Pa). Default 30 kPa.
+    pub young_pa: f64,
+    /// Poisson's ratio, in (-1, 0.5). Default 0.45.
+    pub poisson: f64,
+    /// Density (kg/m^3). Default 40.
+    pub density_kg_m3: f64,
+    /// Rayleigh mass coefficient (1/s), `>= 0`. Default 0.1.
+    pub rayleigh_mass: f64,
+    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.1.
+    pub rayleigh_stiffness: f64,
+    /// Faces whose nodes are fixed (at least one). Default `["bottom", "sides"]`.
+    pub fixed_faces: Vec<FoamFace>,
+}
+
+impl TissueConfig {
+    /// Number of mesh nodes, `(cx + 1)(cy + 1)(cz + 1)`.
+    pub fn node_count(&self) -> usize {
+        self.cells.iter().map(|c| c + 1).product()
+    }
+}
+
+/// `[needle]`: a straight rod of co-rotational Timoshenko beams (hollow if `inner_radius_m > 0`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeedleConfig {
+    /// Length from base to tip (m). Default 0.18.
+    pub length_m: f64,
+    /// Outer radius (m). Default 0.0005.
+    pub radius_m: f64,
+    /// Inner radius (m), `0 <= inner < radius`. Default 0 (solid).
+    pub inner_radius_m: f64,
+    /// Young's modulus (Pa). Default 200 GPa.
+    pub young_pa: f64,
+    /// Poisson's ratio, in (-1, 0.5). Default 0.3.
+    pub poisson: f64,
+    /// Density (kg/m^3). Default 7850.
+    pub density_kg_m3: f64,
+    /// Number of beam elements (`>= 1`). Default 36.
+    pub elements: usize,
+    /// Rayleigh mass coefficient (1/s), `>= 0`. Default 0.1.
+    pub rayleigh_mass: f64,
+    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.1.
+    pub rayleigh_stiffness: f64,
+}
+
+/// `[interaction]`: needle-tissue constraint laws and their solver.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionConfig {
+    /// Tip contact force at which the surface is punctured (N). Default 0.3.
+    pub puncture_force_n: f64,
+    /// Axial tip force at which the tip cuts forward (N). Default 0.15.
+    pub cutting_force_n: f64,
+    /// Axial force at which one shaft coupling point slips (N). Default 0.005.
+    pub shaft_friction_force_n: f64,
+    /// Spacing of coupling points along the path (m). Default 0.003.
+    pub coupling_spacing_m: f64,
+    /// Constraint solver tolerance (m), see `constraints::SolverSettings::tolerance_m`.
+    /// Default 1e-9.
+    pub solver_tolerance_m: f64,
+    /// Constraint solver sweep limit (`>= 1`). Default 1000.
+    pub solver_max_iterations: usize,
+}
+
+/// `[simulation]`: time stepping and initial state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// Time step (s). Default 0.01.
+    pub dt_s: f64,
+    /// Linearisations (Newton iterations) per step (`>= 1`). Default 1.
+    pub newton_iterations: usize,
+    /// Height of the needle tip above the entry point at the start (m), `>= 0`. Default 0.0005.
+    pub tip_start_height_m: f64,
+    /// Gravitational acceleration in the world frame (m/s^2). Default zero (off).
+    pub gravity_m_s2: [f64; 3],
+}
+
+/// `[controller]`: the inverse QP controller of the robot base.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Speed of the target along the trajectory (m/s). Default 0.0116.
+    pub insertion_speed_m_s: f64,
+    /// Limit on each component of the base translation speed (m/s). Default 0.02.
+    pub robot_speed_limit_m_s: f64,
+    /// Weight `w_ent` of the entry-point lateral gap (dimensionless), `>= 0`. Default 1.
+    pub entry_weight: f64,
+    /// Regularisation `eps` on `|dq|^2` (dimensionless), `>= 0`. Default 1e-3.
+    pub regularisation: f64,
+}
+
+/// `[trajectory]`: target trajectories for data generation and evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryConfig {
+    /// Endpoint depth below the entry point (m), inside the foam. Default 0.11.
+    pub depth_m: f64,
+    /// Endpoint grid x range `[min, max]` (m). Default `[-0.021, 0.021]`.
+    pub grid_x_m: [f64; 2],
+    /// Endpoint grid y range `[min, max]` (m). Default `[-0.009, 0.009]`.
+    pub grid_y_m: [f64; 2],
+    /// Endpoint grid point counts along x, y (`>= 1`). Default `[15, 7]`.
+    pub grid_counts: [usize; 2],
+    /// Half-width of the uniform target noise per axis and step (m), `>= 0`. Default 0.00025.
+    pub target_noise_m: f64,
+    /// Sine-overlay amplitude of curved trajectories (m), `>= 0`. Default 0.01.
+    pub curve_amplitude_m: f64,
+    /// Curved-trajectory endpoint grid counts along x, y (`>= 1`). Default `[10, 10]`.
+    pub curved_grid_counts: [usize; 2],
+}

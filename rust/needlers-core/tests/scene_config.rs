@@ -1,0 +1,225 @@
+//! Scene configuration: defaults, overrides, rejection of bad files, and writing back.
+
+use needlers_core::scene::{ConfigError, FoamFace, SceneConfig, DEFAULT_SCENE_TOML};
+use needlers_core::NeedlersError;
+
+fn default() -> SceneConfig {
+    SceneConfig::default_scene().expect("the built-in scene is valid")
+}
+
+#[test]
+fn default_scene_parses_validates_and_matches_the_brief() {
+    let c = default();
+    assert_eq!(c.tissue.size_m, [0.1, 0.1, 0.14]);
+    assert_eq!(c.tissue.cells, [8, 8, 12]);
+    assert!((1000..=2000).contains(&c.tissue.node_count()));
+    assert_eq!(c.tissue.young_pa, 30_000.0);
+    assert_eq!(
+        c.tissue.fixed_faces,
+        vec![FoamFace::Bottom, FoamFace::Sides]
+    );
+    assert_eq!(c.needle.young_pa, 2e11);
+    assert_eq!(c.needle.elements, 36);
+    assert_eq!(c.interaction.puncture_force_n, 0.3);
+    assert_eq!(c.simulation.dt_s, 0.01);
+    assert_eq!(c.simulation.gravity_m_s2, [0.0; 3]);
+    assert_eq!(c.controller.insertion_speed_m_s, 0.0116);
+    assert_eq!(
+        c.trajectory.grid_counts[0] * c.trajectory.grid_counts[1],
+        105
+    );
+    let s = c.solver_settings();
+    assert_eq!((s.tolerance_m, s.max_iterations), (1e-9, 1000));
+    // The shipped file is itself a complete configuration.
+    assert_eq!(SceneConfig::from_toml(DEFAULT_SCENE_TOML).unwrap(), c);
+}
+
+#[test]
+fn one_override_keeps_every_other_value() {
+    let c = SceneConfig::from_toml_with_defaults("[tissue]\nyoung_pa = 50000\n").unwrap();
+    let mut expected = default();
+    expected.tissue.young_pa = 50_000.0;
+    assert_eq!(c, expected);
+    // Several sections, an array and a list at once.
+    let user = "[needle]\nelements = 20\n[tissue]\ncells = [4, 4, 6]\nfixed_faces = [\"bottom\"]\n";
+    let c = SceneConfig::from_toml_with_defaults(user).unwrap();
+    assert_eq!(c.needle.elements, 20);
+    assert_eq!(c.tissue.cells, [4, 4, 6]);
+    assert_eq!(c.tissue.fixed_faces, vec![FoamFace::Bottom]);
+    assert_eq!(c.tissue.poisson, 0.45);
+    assert_eq!(c.needle.radius_m, 0.0005);
+    // An empty user file is the default scene.
+    assert_eq!(SceneConfig::from_toml_with_defaults("").unwrap(), default());
+}
+
+#[test]
+fn unknown_keys_are_rejected_by_name() {
+    let e = SceneConfig::from_toml_with_defaults("[tissue]\nyoungs_modulus = 1.0\n").unwrap_err();
+    assert!(matches!(&e, ConfigError::UnknownKey { key, .. } if key == "tissue.youngs_modulus"));
+    assert!(e.to_string().contains("tissue.youngs_modulus"), "{e}");
+    assert!(
+        e.to_string().contains("young_pa"),
+        "lists the allowed keys: {e}"
+    );
+    let e = SceneConfig::from_toml_with_defaults("[robot]\nspeed = 1.0\n").unwrap_err();
+    assert!(
+        matches!(&e, ConfigError::UnknownKey { key, .. } if key == "robot"),
+        "{e}"
+    );
+    let e = SceneConfig::from_toml_with_defaults("dt_s = 0.01\n").unwrap_err();
+    assert!(e.to_string().contains("`dt_s`"), "{e}");
+}
+
+#[test]
+fn out_of_range_values_are_rejected_with_key_and_value() {
+    let e = SceneConfig::from_toml_with_defaults("[tissue]\npoisson = 0.5\n").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("tissue.poisson") && msg.contains("0.5"),
+        "{msg}"
+    );
+    assert!(matches!(e, ConfigError::OutOfRange { .. }));
+    for (user, key) in [
+        ("[tissue]\nyoung_pa = -3.0", "tissue.young_pa"),
+        ("[tissue]\ncells = [8, 0, 12]", "tissue.cells[1]"),
+        ("[tissue]\nsize_m = [0.1, 0.1, 0.0]", "tissue.size_m[2]"),
+        ("[tissue]\nfixed_faces = []", "tissue.fixed_faces"),
+        (
+            "[tissue]\nfixed_faces = [\"bottom\", \"bottom\"]",
+            "tissue.fixed_faces[1]",
+        ),
+        ("[needle]\ninner_radius_m = 0.0005", "needle.inner_radius_m"),
+        ("[needle]\npoisson = -1.0", "needle.poisson"),
+        ("[needle]\nelements = 0", "needle.elements"),
+        (
+            "[interaction]\ncutting_force_n = 0.0",
+            "interaction.cutting_force_n",
+        ),
+        (
+            "[interaction]\ncoupling_spacing_m = 0.2",
+            "interaction.coupling_spacing_m",
+        ),
+        (
+            "[interaction]\nsolver_max_iterations = 0",
+            "interaction.solver_max_iterations",
+        ),
+        ("[simulation]\ndt_s = 0.0", "simulation.dt_s"),
+        (
+            "[simulation]\ntip_start_height_m = -0.001",
+            "simulation.tip_start_height_m",
+        ),
+        (
+            "[simulation]\ngravity_m_s2 = [0.0, 0.0, nan]",
+            "simulation.gravity_m_s2[2]",
+        ),
+        (
+            "[controller]\nrobot_speed_limit_m_s = 0.0",
+            "controller.robot_speed_limit_m_s",
+        ),
+        (
+            "[controller]\nregularisation = -1e-3",
+            "controller.regularisation",
+        ),
+        ("[trajectory]\ndepth_m = 0.14", "trajectory.depth_m"),
+        (
+            "[trajectory]\ngrid_x_m = [0.01, -0.01]",
+            "trajectory.grid_x_m",
+        ),
+        (
+            "[trajectory]\ncurve_amplitude_m = 0.04",
+            "trajectory.grid_x_m",
+        ),
+    ] {
+        match SceneConfig::from_toml_with_defaults(user) {
+            Err(ConfigError::OutOfRange { key: k, .. }) => assert_eq!(k, key, "for {user:?}"),
+            other => panic!("{user:?}: expected out of range `{key}`, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn type_mismatches_are_rejected_by_name() {
+    for (user, key) in [
+        ("[tissue]\nyoung_pa = \"soft\"", "tissue.young_pa"),
+        ("[tissue]\ncells = [8, 8]", "tissue.cells"),
+        ("[tissue]\ncells = [8, -8, 12]", "tissue.cells"),
+        ("[needle]\nelements = 36.5", "needle.elements"),
+        ("[tissue]\nfixed_faces = [\"floor\"]", "tissue.fixed_faces"),
+        ("tissue = 3", "tissue"),
+        ("[tissue.young_pa]\nvalue = 1.0", "tissue.young_pa"),
+    ] {
+        match SceneConfig::from_toml_with_defaults(user) {
+            Err(e @ ConfigError::WrongType { .. }) => {
+                let ConfigError::WrongType { key: k, .. } = &e else {
+                    unreachable!()
+                };
+                assert_eq!(k, key, "for {user:?}: {e}");
+                assert!(e.to_string().contains(key));
+            }
+            other => panic!("{user:?}: expected wrong type for `{key}`, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_complete_file_must_set_every_key() {
+    let without: String = DEFAULT_SCENE_TOML
+        .lines()
+        .filter(|l| !l.starts_with("elements"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let e = SceneConfig::from_toml(&without).unwrap_err();
+    assert_eq!(
+        e,
+        ConfigError::MissingKey {
+            key: "needle.elements".into()
+        }
+    );
+    // The same text is fine over the defaults.
+    assert_eq!(
+        SceneConfig::from_toml_with_defaults(&without).unwrap(),
+        default()
+    );
+    let e = SceneConfig::from_toml("[tissue]\nyoung_pa = 1.0\n").unwrap_err();
+    assert!(matches!(e, ConfigError::MissingKey { .. }), "{e}");
+}
+
+#[test]
+fn syntax_errors_give_the_location() {
+    let e = SceneConfig::from_toml_with_defaults("[tissue]\nyoung_pa = = 3\n").unwrap_err();
+    assert!(matches!(e, ConfigError::Syntax { .. }));
+    assert!(e.to_string().contains("line 2"), "{e}");
+}
+
+#[test]
+fn to_toml_round_trips_exactly() {
+    let mut c = default();
+    assert_eq!(SceneConfig::from_toml(&c.to_toml().unwrap()).unwrap(), c);
+    c.tissue.young_pa = 0.1 + 0.2; // not exactly representable in short decimal
+    c.needle.inner_radius_m = 1.0 / 3.0 * 1e-3 * 0.3;
+    c.tissue.fixed_faces = vec![FoamFace::XMin, FoamFace::YMax, FoamFace::Bottom];
+    c.simulation.gravity_m_s2 = [0.0, 0.0, 9.81];
+    let text = c.to_toml().unwrap();
+    assert_eq!(SceneConfig::from_toml(&text).unwrap(), c, "{text}");
+}
+
+#[test]
+fn config_errors_become_needlers_errors_and_files_are_read() {
+    let e: NeedlersError = SceneConfig::from_toml_with_defaults("[tissue]\npoisson = 0.7")
+        .unwrap_err()
+        .into();
+    assert!(
+        matches!(&e, NeedlersError::Config(m) if m.contains("tissue.poisson")),
+        "{e}"
+    );
+
+    let dir = std::env::temp_dir().join(format!("needlers-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, "[controller]\nentry_weight = 4.0\n").unwrap();
+    let c = SceneConfig::from_path_with_defaults(&path).unwrap();
+    assert_eq!(c.controller.entry_weight, 4.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e = SceneConfig::from_path_with_defaults(&path).unwrap_err();
+    assert!(matches!(e, ConfigError::Io { .. }), "{e}");
+}
