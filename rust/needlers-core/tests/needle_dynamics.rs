@@ -99,3 +99,32 @@ fn misuse_is_reported() {
     n.assemble_step(0.01, &loads).unwrap();
     assert!(n.solve_with_factor(&[1.0], &mut out).is_err());
 }
+
+/// A base moving at constant velocity carries the needle rigidly: with the base velocity in the
+/// damping term no spurious drag bends or compresses it. Without it the stiffness-proportional
+/// damping (0.1 s) would lag the free nodes behind the base by about `v r_K` (1.2 mm measured);
+/// with it the lag is 0.4 um (start-up transient and mass-proportional drag).
+#[test]
+fn moving_base_carries_needle_rigidly() {
+    let mut n = needle();
+    let dt = 0.01;
+    let velocity = Vector3::new(0.004, -0.002, 0.0116); // m/s
+    let loads = NodalLoads::zeros(n.node_count());
+    let q = nalgebra::UnitQuaternion::identity();
+    for k in 1..=50 {
+        n.set_base_motion(velocity * (k as f64 * dt), q, dt)
+            .unwrap();
+        n.step(dt, &loads).unwrap();
+    }
+    let base = n.positions()[0];
+    let tip_offset = n.tip_position() - base - Vector3::new(0.0, 0.0, 0.18);
+    println!(
+        "tip offset from the rigidly carried position: {:e} m",
+        tip_offset.norm()
+    );
+    assert!(
+        tip_offset.norm() < 2e-6,
+        "tip lags by {:e} m",
+        tip_offset.norm()
+    );
+}

@@ -9,8 +9,8 @@
 //! 4. [`Needle::apply_correction`]: `dv += dv_c` (e.g. `A^-1 H^T lambda`);
 //! 5. [`Needle::commit`]: `v += dv`, `x += h v`, `q <- exp(h omega) q`.
 //!
-//! The base pose set before the step acts through the internal forces at assembly; the base's
-//! own velocity does not enter the damping term. Gyroscopic terms `omega x I omega` are omitted
+//! The base pose set before the step acts through the internal forces at assembly; the base
+//! velocity set by [`Needle::set_base_motion`] enters the stiffness-proportional damping. Gyroscopic terms `omega x I omega` are omitted
 //! (rotary inertia of a thin rod is tiny and the scheme is first order anyway).
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -77,6 +77,12 @@ impl Needle {
         self.stiff.mul_vec(&self.velocities, &mut self.step.rhs);
         for (i, b) in self.step.rhs.iter_mut().enumerate() {
             *b = -(h + rk) * *b + self.forces[6 + i];
+        }
+        // Damping acts on the deformation rate: include the base's own velocity (S_fb v_b). Its
+        // position part is already in f, since the base pose was moved before this assembly.
+        let base_damping = self.base_coupling * self.base_velocity;
+        for k in 0..6 {
+            self.step.rhs[k] -= rk * base_damping[k];
         }
         loads.add_free(1.0, &mut self.step.rhs);
         self.system

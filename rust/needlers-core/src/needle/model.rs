@@ -32,6 +32,10 @@ pub struct Needle {
     pub(crate) stiff: BandedSym,
     pub(crate) system: BandedSym,
     pub(crate) step: super::dynamics::StepBuffers,
+    /// Base velocity (m/s, then rad/s, world) of the current step, set by [`Needle::set_base_motion`].
+    pub(crate) base_velocity: SVector<f64, 6>,
+    /// Stiffness block coupling node 1 to the base (`S_fb`, 6x6) from the last tangent assembly.
+    pub(crate) base_coupling: SMatrix<f64, 6, 6>,
 }
 
 impl Needle {
@@ -72,6 +76,8 @@ impl Needle {
             stiff: BandedSym::zeros(nfree, HALF_BANDWIDTH),
             system: BandedSym::zeros(nfree, HALF_BANDWIDTH),
             step: super::dynamics::StepBuffers::new(nfree),
+            base_velocity: SVector::zeros(),
+            base_coupling: SMatrix::zeros(),
         })
     }
 
@@ -131,7 +137,34 @@ impl Needle {
         check_unit_quaternion("base_orientation", &orientation)?;
         self.positions[0] = position;
         self.orientations[0] = orientation;
+        self.base_velocity = SVector::zeros();
         Ok(())
+    }
+
+    /// Move the base to a new pose over a step of `dt` (s): as [`Needle::set_base_pose`], and the
+    /// base velocity implied by the move enters the next step's damping, so a rigid motion of
+    /// the whole needle is not damped (Rayleigh damping acts on deformation rates only).
+    pub fn set_base_motion(
+        &mut self,
+        position: Vector3<f64>,
+        orientation: UnitQuaternion<f64>,
+        dt: f64,
+    ) -> Result<()> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(NeedlersError::invalid("dt", dt, "finite value > 0 s"));
+        }
+        let (old_x, old_q) = (self.positions[0], self.orientations[0]);
+        self.set_base_pose(position, orientation)?;
+        let linear = (position - old_x) / dt;
+        let angular = (orientation * old_q.inverse()).scaled_axis() / dt;
+        self.base_velocity =
+            SVector::<f64, 6>::from_iterator(linear.iter().chain(angular.iter()).copied());
+        Ok(())
+    }
+
+    /// Base velocity (m/s, then rad/s, world) used by the next step.
+    pub fn base_velocity(&self) -> SVector<f64, 6> {
+        self.base_velocity
     }
 
     /// Overwrite the pose of node `node` (the base too). Meant for tests, restarts and coupling.
@@ -213,6 +246,11 @@ impl Needle {
             }
             if tangent {
                 for i in 0..12 {
+                    if e == 0 && i >= 6 {
+                        for j in 0..6 {
+                            self.base_coupling[(i - 6, j)] = ke[(i, j)];
+                        }
+                    }
                     for j in 0..=i {
                         // Global DOF base+i, base+j; free index drops the base node's 6.
                         if base + j >= 6 {
