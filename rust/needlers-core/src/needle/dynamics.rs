@@ -13,7 +13,7 @@
 //! velocity set by [`Needle::set_base_motion`] enters the stiffness-proportional damping. Gyroscopic terms `omega x I omega` are omitted
 //! (rotary inertia of a thin rod is tiny and the scheme is first order anyway).
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{SVector, UnitQuaternion, Vector3};
 
 use super::loads::NodalLoads;
 use super::model::Needle;
@@ -152,6 +152,20 @@ impl Needle {
             *d += c;
         }
         Ok(())
+    }
+
+    /// Impulse (free-DOF rows of node 1, N s and N m s) that a base displacement `d_b` over the
+    /// assembled step (translation m, then rotation vector rad, world) adds to the right-hand
+    /// side: `-(h + r_K) S_fb d_b` (elastic pull plus the damping of the base velocity `d_b / h`).
+    /// Linear in `d_b`: the step's response to a base motion decided after assembly (the robot
+    /// command) is `dv = A^-1` of it.
+    pub fn base_motion_impulse(&self, d_b: &SVector<f64, 6>) -> Result<SVector<f64, 6>> {
+        if self.step.phase == StepPhase::Idle {
+            return Err(NeedlersError::Solver(
+                "base_motion_impulse needs an assembled step".into(),
+            ));
+        }
+        Ok(-(self.step.dt + self.params.rayleigh_stiffness) * (self.base_coupling * d_b))
     }
 
     /// The step's accumulated velocity change `dv` (free motion plus corrections).

@@ -123,7 +123,15 @@ fn interaction(i: &InteractionConfig, needle_length_m: f64) -> Check {
 
 fn simulation(s: &SimulationConfig) -> Check {
     positive("simulation.dt_s", s.dt_s)?;
-    at_least_one("simulation.newton_iterations", s.newton_iterations)?;
+    if s.newton_iterations != 1 {
+        // The coupled step linearises once (SOFA's EulerImplicitSolver); more iterations would
+        // need the constraint set re-linearised inside the step, which is not implemented.
+        fail(
+            "simulation.newton_iterations",
+            s.newton_iterations,
+            "1 (one linearisation per step)",
+        )?;
+    }
     non_negative("simulation.tip_start_height_m", s.tip_start_height_m)?;
     for (axis, &g) in s.gravity_m_s2.iter().enumerate() {
         if !g.is_finite() {

@@ -37,6 +37,8 @@ pub struct SparseCholesky {
     l_values: Vec<f64>,
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
+    /// Columns the solve workspace is sized for (grown on demand by multi-column solves).
+    solve_columns: usize,
     factorized: bool,
 }
 
@@ -88,6 +90,7 @@ impl SparseCholesky {
             l_values: vec![0.0; symbolic.len_val()],
             factor_mem: alloc(factor_req)?,
             solve_mem: alloc(solve_req)?,
+            solve_columns: 1,
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -163,6 +166,42 @@ impl SparseCholesky {
         llt.solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(rhs, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.solve_mem),
+        );
+        Ok(())
+    }
+
+    /// Solves `A X = B` in place for `columns` right-hand sides stored column-major in `rhs`
+    /// (`dim * columns` values). One blocked pass is much cheaper than `columns` single solves on
+    /// supernodal factors. The workspace grows on first use of a larger `columns` only.
+    pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
+        if !self.factorized {
+            return Err(NeedlersError::Solver(
+                "no valid factorisation: factorize a matrix first".into(),
+            ));
+        }
+        let n = self.dim();
+        if rhs.len() != n * columns {
+            return Err(NeedlersError::invalid(
+                "rhs.len()",
+                rhs.len(),
+                &format!("dim * columns = {n} * {columns}"),
+            ));
+        }
+        if columns == 0 {
+            return Ok(());
+        }
+        if columns > self.solve_columns {
+            let req = self.symbolic.solve_in_place_scratch::<f64>(columns, Par::Seq);
+            self.solve_mem = MemBuffer::try_new(req)
+                .map_err(|_| NeedlersError::Solver("out of memory for Cholesky workspace".into()))?;
+            self.solve_columns = columns;
+        }
+        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, columns),
             Par::Seq,
             MemStack::new(&mut self.solve_mem),
         );

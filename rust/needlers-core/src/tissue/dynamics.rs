@@ -205,6 +205,18 @@ impl Tissue {
         self.system.cholesky.solve_in_place(out)
     }
 
+    /// Phase (c) for many right-hand sides at once: `rhs` holds `columns` reduced-DOF vectors
+    /// column-major and is overwritten with `A^-1 rhs` (one blocked solve).
+    pub fn solve_columns_with_factor(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "solve_columns_with_factor needs the factorisation of a step: call assemble_step first"
+                    .into(),
+            ));
+        }
+        self.system.cholesky.solve_columns_in_place(rhs, columns)
+    }
+
     /// Phase (d): adds `correction` (reduced DOFs; a velocity change in m/s in dynamic mode, a
     /// displacement in m in quasi-static mode) to the solved increment and updates the predicted
     /// state. May be called several times before [`Tissue::commit`].
