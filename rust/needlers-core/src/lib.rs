@@ -6,6 +6,7 @@
 pub mod constraints;
 pub mod control;
 pub mod error;
+pub mod insertion;
 pub mod mesh;
 pub mod needle;
 pub mod scene;

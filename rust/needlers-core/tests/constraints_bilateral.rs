@@ -77,7 +77,7 @@ fn gauss_seidel_path_converges_to_lu_solve() {
 }
 
 #[test]
-fn singular_bilateral_system_falls_back_to_iteration() {
+fn singular_bilateral_system_is_still_solved() {
     // Two identical rows (a constraint written twice): W is singular but consistent.
     let w = DMatrix::from_row_slice(2, 2, &[0.01, 0.01, 0.01, 0.01]);
     let delta_free = [-2e-3, -2e-3];
@@ -91,7 +91,8 @@ fn singular_bilateral_system_falls_back_to_iteration() {
             &mut lambda,
         )
         .unwrap();
-    assert_eq!(report.method, SolveMethod::GaussSeidel);
+    // Dense Cholesky refuses it; the active-set path solves it with its relative shift.
+    assert_eq!(report.method, SolveMethod::ActiveSet);
     assert!(report.converged);
     // Any split of the 0.2 N total is a solution; the gap must close.
     assert!((lambda[0] + lambda[1] - 0.2).abs() < 1e-6, "{lambda:?}");

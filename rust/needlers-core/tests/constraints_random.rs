@@ -8,7 +8,7 @@ use needlers_core::constraints::{ConstraintSolver, Law, SolverSettings};
 fn random_laws(rng: &mut SplitMix, blocks: usize, with_coulomb: bool) -> Vec<Law> {
     (0..blocks)
         .map(|_| {
-            let kinds = if with_coulomb { 5 } else { 4 };
+            let kinds = if with_coulomb { 6 } else { 5 };
             match rng.next_u64() % kinds {
                 0 => Law::Bilateral,
                 1 => Law::Unilateral,
@@ -17,6 +17,10 @@ fn random_laws(rng: &mut SplitMix, blocks: usize, with_coulomb: bool) -> Vec<Law
                 },
                 3 => Law::AxialThreshold {
                     limit: rng.uniform(0.0, 0.05),
+                },
+                4 => Law::AxialRange {
+                    lower: -rng.uniform(0.0, 0.05),
+                    upper: rng.uniform(0.0, 0.02),
                 },
                 _ => Law::CoulombFriction {
                     mu: rng.uniform(0.0, 0.8),

@@ -4,7 +4,7 @@ mod constraints_support;
 
 use constraints_support::{random_spd, SplitMix};
 use nalgebra::DMatrix;
-use needlers_core::constraints::{ConstraintSolver, Law, SolverSettings};
+use needlers_core::constraints::{ConstraintSolver, Law, SolveMethod, SolverSettings};
 use needlers_core::NeedlersError;
 
 fn needle_like_problem(rng: &mut SplitMix) -> (DMatrix<f64>, Vec<f64>, Vec<Law>) {
@@ -61,8 +61,10 @@ fn warm_start_needs_fewer_iterations() {
 fn iteration_limit_is_reported_not_hidden() {
     let mut rng = SplitMix(3);
     let (w, delta_free, laws) = needle_like_problem(&mut rng);
+    // Gauss-Seidel only: the exact active-set path would solve it.
     let settings = SolverSettings {
         max_iterations: 1,
+        direct_bilateral: false,
         ..tight()
     };
     let mut solver = ConstraintSolver::new(settings).unwrap();
@@ -154,5 +156,41 @@ fn bad_inputs_are_errors() {
             ConstraintSolver::new(s),
             Err(NeedlersError::InvalidParameter { .. })
         ));
+    }
+}
+
+/// The exact active-set path and tightly converged Gauss-Seidel agree on bounded problems.
+#[test]
+fn active_set_matches_gauss_seidel() {
+    for seed in 0..20 {
+        let mut rng = SplitMix(100 + seed);
+        let (w, delta_free, laws) = needle_like_problem(&mut rng);
+        let mut exact = ConstraintSolver::new(tight()).unwrap();
+        let mut lambda_exact = vec![0.0; delta_free.len()];
+        let report = exact
+            .solve(&w, &delta_free, &laws, &mut lambda_exact)
+            .unwrap();
+        assert_eq!(report.method, SolveMethod::ActiveSet, "seed {seed}");
+        let mut iterative = ConstraintSolver::new(SolverSettings {
+            direct_bilateral: false,
+            max_iterations: 200_000,
+            ..tight()
+        })
+        .unwrap();
+        let mut lambda_gs = vec![0.0; delta_free.len()];
+        let gs = iterative
+            .solve(&w, &delta_free, &laws, &mut lambda_gs)
+            .unwrap();
+        assert!(gs.converged, "seed {seed}");
+        let scale = lambda_gs.iter().fold(1e-12_f64, |a, b| a.max(b.abs()));
+        let diff = lambda_exact
+            .iter()
+            .zip(&lambda_gs)
+            .fold(0.0_f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(
+            diff < 1e-5 * scale,
+            "seed {seed}: forces differ by {diff:e} N (scale {scale:e})"
+        );
+        assert!(report.max_bilateral_residual_m < 1e-10, "seed {seed}");
     }
 }

@@ -88,7 +88,8 @@ impl Block {
             Law::ThresholdSlide { limit } => {
                 lambda[0] = (-r[0] / self.w[(0, 0)]).clamp(-limit, limit);
             }
-            Law::AxialThreshold { limit } => self.project_axial_threshold(r, limit, lambda),
+            Law::AxialThreshold { limit } => self.project_axial_range(r, -limit, limit, lambda),
+            Law::AxialRange { lower, upper } => self.project_axial_range(r, lower, upper, lambda),
             Law::CoulombFriction { mu } => self.project_coulomb(r, mu, lambda),
         }
     }
@@ -96,13 +97,13 @@ impl Block {
     /// Exact local solve of "axial row thresholded, lateral rows held". The lateral forces are
     /// free, so eliminating them leaves a one-dimensional convex problem in the axial force whose
     /// solution is the clamp of the all-held axial force; the lateral forces then follow.
-    fn project_axial_threshold(&self, r: &Vector3<f64>, limit: f64, lambda: &mut [f64]) {
+    fn project_axial_range(&self, r: &Vector3<f64>, lower: f64, upper: f64, lambda: &mut [f64]) {
         let held = -(self.w_inv * r);
-        if held[0].abs() <= limit {
+        if held[0] >= lower && held[0] <= upper {
             lambda.copy_from_slice(held.as_slice());
             return;
         }
-        let axial = limit.copysign(held[0]);
+        let axial = held[0].clamp(lower, upper);
         let rhs = Vector2::new(r[1] + self.w[(1, 0)] * axial, r[2] + self.w[(2, 0)] * axial);
         let lat = -(self.lat_inv * rhs);
         lambda[0] = axial;

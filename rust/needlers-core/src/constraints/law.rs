@@ -40,6 +40,16 @@ pub enum Law {
         /// shaft.
         limit: f64,
     },
+    /// Three rows like [`Law::AxialThreshold`] with different thresholds per direction: the
+    /// axial force stays in `[lower, upper]` (held inside, sliding at a bound). The needle tip
+    /// uses it: advancing must overcome the cutting force (`lower = -cutting`), retracting
+    /// only the friction (`upper = +friction`).
+    AxialRange {
+        /// Most negative axial force (N), `<= 0`.
+        lower: f64,
+        /// Most positive axial force (N), `>= 0`.
+        upper: f64,
+    },
 }
 
 impl Law {
@@ -47,7 +57,7 @@ impl Law {
     pub const fn rows(&self) -> usize {
         match self {
             Law::Bilateral | Law::Unilateral | Law::ThresholdSlide { .. } => 1,
-            Law::CoulombFriction { .. } | Law::AxialThreshold { .. } => 3,
+            Law::CoulombFriction { .. } | Law::AxialThreshold { .. } | Law::AxialRange { .. } => 3,
         }
     }
 
@@ -56,18 +66,35 @@ impl Law {
     pub const fn is_bilateral_row(&self, row: usize) -> bool {
         match self {
             Law::Bilateral => true,
-            Law::AxialThreshold { .. } => row > 0,
+            Law::AxialThreshold { .. } | Law::AxialRange { .. } => row > 0,
             _ => false,
         }
     }
 
     /// Checks the law's parameters; `block` is the block index used in the error message.
     pub fn validate(&self, block: usize) -> Result<()> {
+        if let Law::AxialRange { lower, upper } = *self {
+            if !(lower.is_finite() && lower <= 0.0) {
+                return Err(NeedlersError::invalid(
+                    &format!("laws[{block}] (AxialRange).lower"),
+                    lower,
+                    "a finite value <= 0",
+                ));
+            }
+            if !(upper.is_finite() && upper >= 0.0) {
+                return Err(NeedlersError::invalid(
+                    &format!("laws[{block}] (AxialRange).upper"),
+                    upper,
+                    "a finite value >= 0",
+                ));
+            }
+            return Ok(());
+        }
         let (name, value, what) = match *self {
             Law::ThresholdSlide { limit } => ("limit", limit, "ThresholdSlide"),
             Law::AxialThreshold { limit } => ("limit", limit, "AxialThreshold"),
             Law::CoulombFriction { mu } => ("mu", mu, "CoulombFriction"),
-            Law::Bilateral | Law::Unilateral => return Ok(()),
+            Law::Bilateral | Law::Unilateral | Law::AxialRange { .. } => return Ok(()),
         };
         if value.is_finite() && value >= 0.0 {
             Ok(())

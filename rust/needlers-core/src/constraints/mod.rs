@@ -25,6 +25,7 @@
 //! measured as the largest `|W_ii d lambda_i|` (m) of a sweep. When every block is bilateral the
 //! problem is a linear system and is solved directly by dense Cholesky.
 
+mod active_set;
 mod block;
 mod direct;
 mod gauss_seidel;

@@ -7,6 +7,8 @@ use crate::error::{NeedlersError, Result};
 pub enum SolveMethod {
     /// Dense Cholesky factorisation of `W` (every block bilateral).
     DirectCholesky,
+    /// Primal-dual active-set iterations on the bounded problem (every law a force bound).
+    ActiveSet,
     /// Projected block Gauss-Seidel sweeps.
     GaussSeidel,
 }

@@ -12,9 +12,10 @@ pub struct SolverSettings {
     /// Largest number of Gauss-Seidel sweeps (`>= 1`). Default 1000, as SOFA's
     /// `GenericConstraintSolver`.
     pub max_iterations: usize,
-    /// Solve problems whose every block is [`super::Law::Bilateral`] exactly, by a dense
-    /// Cholesky factorisation of `W`, instead of iterating. Default `true`. A singular `W`
-    /// (redundant rows) falls back to Gauss-Seidel.
+    /// Solve exactly instead of iterating where possible: problems whose every block is
+    /// [`super::Law::Bilateral`] by a dense Cholesky factorisation of `W`, problems whose laws
+    /// are all force bounds (everything but Coulomb friction) by a primal-dual active-set
+    /// method. Default `true`. A singular `W` or unsettled active set falls back to Gauss-Seidel.
     pub direct_bilateral: bool,
 }
 

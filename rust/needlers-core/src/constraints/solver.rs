@@ -3,6 +3,7 @@
 
 use nalgebra::DMatrix;
 
+use super::active_set::ActiveSetWork;
 use super::block::Block;
 use super::direct::solve_cholesky;
 use super::gauss_seidel::sweep_until_converged;
@@ -13,6 +14,8 @@ use crate::error::{NeedlersError, Result};
 
 /// Relative asymmetry of `W` tolerated (round-off of `H A^-1 H^T`).
 const SYMMETRY_TOLERANCE: f64 = 1e-9;
+/// Active-set iterations before falling back to Gauss-Seidel.
+const ACTIVE_SET_MAX_ITERATIONS: usize = 50;
 
 /// Solves `delta = delta_free + W lambda` under per-block [`Law`]s.
 ///
@@ -25,6 +28,7 @@ pub struct ConstraintSolver {
     delta: Vec<f64>,
     factor: Vec<f64>,
     scratch: Vec<f64>,
+    active_set: ActiveSetWork,
 }
 
 impl ConstraintSolver {
@@ -37,6 +41,7 @@ impl ConstraintSolver {
             delta: Vec::new(),
             factor: Vec::new(),
             scratch: Vec::new(),
+            active_set: ActiveSetWork::default(),
         })
     }
 
@@ -101,6 +106,27 @@ impl ConstraintSolver {
                 residual_m: residual,
                 max_bilateral_residual_m: residual,
             });
+        }
+
+        if self.settings.direct_bilateral {
+            if let Some(iterations) = self.active_set.solve(
+                w,
+                delta_free,
+                laws,
+                lambda,
+                self.settings.tolerance_m,
+                ACTIVE_SET_MAX_ITERATIONS,
+            ) {
+                self.evaluate_delta(w, delta_free, lambda);
+                let residual = self.max_bilateral_residual();
+                return Ok(SolveReport {
+                    method: SolveMethod::ActiveSet,
+                    iterations,
+                    converged: true,
+                    residual_m: residual,
+                    max_bilateral_residual_m: residual,
+                });
+            }
         }
 
         self.evaluate_delta(w, delta_free, lambda);

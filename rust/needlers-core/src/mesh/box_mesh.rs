@@ -8,9 +8,14 @@ use crate::error::{NeedlersError, Result};
 /// Meshes the box `x in [-sx/2, sx/2]`, `y in [-sy/2, sy/2]`, `z in [0, sz]` (m; `size_m =
 /// [sx, sy, sz]`) with `cells = [nx, ny, nz]` hexahedra per axis, each split into six tetrahedra.
 ///
-/// The split is Kuhn's (the "path" split): every tetrahedron runs from the cell corner with the
-/// lowest coordinates to the opposite corner along one permutation of the three axes. All cells use
-/// the same split, so the diagonals on shared faces match and the mesh is conforming. Nodes are
+/// The split is Kuhn's (the "path" split), mirrored about the planes `x = 0` and `y = 0`: every
+/// tetrahedron runs from one cell corner to the opposite one along a permutation of the three
+/// axes, starting at the corner nearest the `z` axis (the insertion axis) in `x` and `y` and at
+/// the lowest `z`. On every face the diagonal then joins the corners at the path's start and end
+/// in the face's two directions, which depend only on the cell's half in those directions, so
+/// neighbours agree and the mesh is conforming. With even cell counts in `x` and `y` the mesh is
+/// symmetric under `x -> -x` and `y -> -y`: an axial push on the `z` axis has no lateral
+/// response (a plain Kuhn split couples axial load into lateral motion). Nodes are
 /// numbered `i + (nx + 1) (j + (ny + 1) k)`; the result has `(nx+1)(ny+1)(nz+1)` nodes and
 /// `6 nx ny nz` positively oriented tetrahedra.
 ///
@@ -61,11 +66,23 @@ pub fn box_mesh(size_m: [f64; 3], cells: [usize; 3]) -> Result<TetMesh> {
     for k in 0..nz {
         for j in 0..ny {
             for i in 0..nx {
+                // Start corner and step direction per axis: towards +x/+y on the positive
+                // side, towards -x/-y on the negative one (mirror image), always +z.
+                let flip = [2 * i + 1 < nx, 2 * j + 1 < ny, false];
+                let start = [
+                    if flip[0] { i + 1 } else { i },
+                    if flip[1] { j + 1 } else { j },
+                    k,
+                ];
                 for perm in PERMUTATIONS {
-                    let mut corner = [i, j, k];
-                    let mut path = [node(i, j, k); 4];
+                    let mut corner = start;
+                    let mut path = [node(start[0], start[1], start[2]); 4];
                     for (step, &axis) in perm.iter().enumerate() {
-                        corner[axis] += 1;
+                        if flip[axis] {
+                            corner[axis] -= 1;
+                        } else {
+                            corner[axis] += 1;
+                        }
                         path[step + 1] = node(corner[0], corner[1], corner[2]);
                     }
                     // Odd permutations give negative volume; swapping two vertices fixes it.

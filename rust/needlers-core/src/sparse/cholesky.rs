@@ -193,9 +193,12 @@ impl SparseCholesky {
             return Ok(());
         }
         if columns > self.solve_columns {
-            let req = self.symbolic.solve_in_place_scratch::<f64>(columns, Par::Seq);
-            self.solve_mem = MemBuffer::try_new(req)
-                .map_err(|_| NeedlersError::Solver("out of memory for Cholesky workspace".into()))?;
+            let req = self
+                .symbolic
+                .solve_in_place_scratch::<f64>(columns, Par::Seq);
+            self.solve_mem = MemBuffer::try_new(req).map_err(|_| {
+                NeedlersError::Solver("out of memory for Cholesky workspace".into())
+            })?;
             self.solve_columns = columns;
         }
         let llt = LltRef::new(&self.symbolic, &self.l_values);

@@ -86,6 +86,20 @@ pub fn check_laws(
                 }
                 check_threshold(d[0], l[0], limit, td, tf).or_else(|e| fail(&e))?;
             }
+            Law::AxialRange { lower, upper } => {
+                if d[1].abs() > td || d[2].abs() > td {
+                    return fail("lateral rows moved");
+                }
+                if l[0] < lower - tf || l[0] > upper + tf {
+                    return fail("axial force outside its range");
+                }
+                // Sliding forward (d > 0) only at the lower bound, backward only at the upper.
+                if (d[0] > td && (l[0] - lower).abs() > tf)
+                    || (d[0] < -td && (l[0] - upper).abs() > tf)
+                {
+                    return fail("sliding away from the bound that opposes the slide");
+                }
+            }
             Law::CoulombFriction { mu } => {
                 if d[0] < -td || l[0] < -tf || (l[0] > tf && d[0].abs() > td) {
                     return fail("normal complementarity violated");

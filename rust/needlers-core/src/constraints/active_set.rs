@@ -1,0 +1,226 @@
+//! Exact solve of problems whose laws are all bounds on the forces (bilateral, unilateral,
+//! threshold slide, axial threshold): they are the optimality conditions of the convex QP
+//!
+//! ```text
+//! min 1/2 lambda^T W lambda + delta_free^T lambda   s.t.  lo <= lambda <= hi
+//! ```
+//!
+//! (the gradient is `delta`: zero on free rows, `>= 0` at a lower bound, `<= 0` at an upper one).
+//! A primal-dual active-set iteration fixes the rows at a bound, solves the free rows exactly by
+//! Cholesky and updates the sets until they repeat; warm-started from the previous step's
+//! forces it usually takes one to three iterations. Far more robust than Gauss-Seidel when rows
+//! are strongly coupled (neighbouring coupling points on a stiff needle).
+
+use nalgebra::DMatrix;
+
+use super::law::Law;
+
+/// Relative diagonal shift used when the free block is singular to round-off.
+const SINGULAR_SHIFT: f64 = 1e-10;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    Free,
+    Lower,
+    Upper,
+}
+
+/// Buffers of the active-set solve, kept by the solver so repeated solves do not allocate.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ActiveSetWork {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    side: Vec<Side>,
+    free: Vec<usize>,
+    matrix: Vec<f64>,
+    rhs: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl ActiveSetWork {
+    /// Fills the force bounds per row; `false` if a law is not a pure bound (Coulomb friction).
+    fn set_bounds(&mut self, laws: &[Law]) -> bool {
+        self.lo.clear();
+        self.hi.clear();
+        for law in laws {
+            match *law {
+                Law::Bilateral => {
+                    self.lo.push(f64::NEG_INFINITY);
+                    self.hi.push(f64::INFINITY);
+                }
+                Law::Unilateral => {
+                    self.lo.push(0.0);
+                    self.hi.push(f64::INFINITY);
+                }
+                Law::ThresholdSlide { limit } => {
+                    self.lo.push(-limit);
+                    self.hi.push(limit);
+                }
+                Law::AxialThreshold { limit } => {
+                    self.lo
+                        .extend([-limit, f64::NEG_INFINITY, f64::NEG_INFINITY]);
+                    self.hi.extend([limit, f64::INFINITY, f64::INFINITY]);
+                }
+                Law::AxialRange { lower, upper } => {
+                    self.lo
+                        .extend([lower, f64::NEG_INFINITY, f64::NEG_INFINITY]);
+                    self.hi.extend([upper, f64::INFINITY, f64::INFINITY]);
+                }
+                Law::CoulombFriction { .. } => return false,
+            }
+        }
+        true
+    }
+
+    /// Solves the bounded problem of `laws`; on success copies the forces into `lambda` (which
+    /// holds the warm start on entry) and returns the iterations used. `None` (with `lambda`
+    /// untouched) if a law is not a bound, the sets did not settle within `max_iterations`, or
+    /// a free block was singular: the caller then iterates instead. `tolerance_m` is the
+    /// violation slack allowed before a row at a bound is freed.
+    pub(crate) fn solve(
+        &mut self,
+        w: &DMatrix<f64>,
+        delta_free: &[f64],
+        laws: &[Law],
+        lambda: &mut [f64],
+        tolerance_m: f64,
+        max_iterations: usize,
+    ) -> Option<usize> {
+        if !self.set_bounds(laws) {
+            return None;
+        }
+        let m = delta_free.len();
+        let (lo, hi) = (&self.lo, &self.hi);
+        self.trial.clear();
+        self.trial.extend_from_slice(lambda);
+        let x = &mut self.trial;
+        self.side.clear();
+        self.side.extend((0..m).map(|i| {
+            if x[i] <= lo[i] {
+                Side::Lower
+            } else if x[i] >= hi[i] {
+                Side::Upper
+            } else {
+                Side::Free
+            }
+        }));
+        let side = &mut self.side;
+        for iteration in 1..=max_iterations {
+            for i in 0..m {
+                match side[i] {
+                    Side::Lower => x[i] = lo[i],
+                    Side::Upper => x[i] = hi[i],
+                    Side::Free => {}
+                }
+            }
+            self.free.clear();
+            self.free.extend((0..m).filter(|&i| side[i] == Side::Free));
+            let free = &self.free;
+            let k = free.len();
+            let mut solved = false;
+            // Rows of coupling points closer than the mesh resolution can be redundant up to
+            // round-off (collinear points in one linear element); a relative diagonal shift of
+            // 1e-10 then picks one of the equivalent force distributions, changing the
+            // violations by ~1e-10 of the compliance times the force (picometres).
+            for shift in [0.0, SINGULAR_SHIFT] {
+                self.matrix.clear();
+                self.matrix
+                    .extend((0..k * k).map(|rc| w[(free[rc / k], free[rc % k])]));
+                let max_diag = (0..k).map(|i| self.matrix[i * k + i]).fold(0.0, f64::max);
+                for i in 0..k {
+                    self.matrix[i * k + i] += shift * max_diag;
+                }
+                self.rhs.clear();
+                self.rhs.extend(free.iter().map(|&i| {
+                    let mut s = -delta_free[i];
+                    for j in 0..m {
+                        if side[j] != Side::Free {
+                            s -= w[(i, j)] * x[j];
+                        }
+                    }
+                    s
+                }));
+                if cholesky_solve(&mut self.matrix, &mut self.rhs, k) {
+                    solved = true;
+                    break;
+                }
+            }
+            if !solved {
+                return None;
+            }
+            for (r, &i) in free.iter().enumerate() {
+                x[i] = self.rhs[r];
+            }
+            let mut changed = false;
+            for i in 0..m {
+                let next = match side[i] {
+                    Side::Free if x[i] < lo[i] => Side::Lower,
+                    Side::Free if x[i] > hi[i] => Side::Upper,
+                    Side::Free => Side::Free,
+                    at_bound => {
+                        let g: f64 = delta_free[i] + (0..m).map(|j| w[(i, j)] * x[j]).sum::<f64>();
+                        let release = lo[i] < hi[i]
+                            && match at_bound {
+                                Side::Lower => g < -tolerance_m,
+                                _ => g > tolerance_m,
+                            };
+                        if release {
+                            Side::Free
+                        } else {
+                            at_bound
+                        }
+                    }
+                };
+                if next != side[i] {
+                    side[i] = next;
+                    changed = true;
+                }
+            }
+            if !changed {
+                lambda.copy_from_slice(x);
+                return Some(iteration);
+            }
+        }
+        None
+    }
+}
+
+/// In-place dense Cholesky of the row-major `k x k` matrix `a` and solve of `a x = b` into `b`.
+/// `false` when a pivot is not positive relative to the largest diagonal entry.
+fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
+    let max_diag = (0..k).map(|i| a[i * k + i]).fold(0.0, f64::max);
+    let floor = 1e-13 * max_diag;
+    for j in 0..k {
+        let mut d = a[j * k + j];
+        for p in 0..j {
+            d -= a[j * k + p] * a[j * k + p];
+        }
+        if d <= floor {
+            return false;
+        }
+        let ljj = d.sqrt();
+        a[j * k + j] = ljj;
+        for i in (j + 1)..k {
+            let mut s = a[i * k + j];
+            for p in 0..j {
+                s -= a[i * k + p] * a[j * k + p];
+            }
+            a[i * k + j] = s / ljj;
+        }
+    }
+    for i in 0..k {
+        let mut s = b[i];
+        for p in 0..i {
+            s -= a[i * k + p] * b[p];
+        }
+        b[i] = s / a[i * k + i];
+    }
+    for i in (0..k).rev() {
+        let mut s = b[i];
+        for p in (i + 1)..k {
+            s -= a[p * k + i] * b[p];
+        }
+        b[i] = s / a[i * k + i];
+    }
+    true
+}

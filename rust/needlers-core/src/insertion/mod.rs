@@ -1,0 +1,31 @@
+//! Needle insertion: the foam, the needle driven by the robot base, and their constraint-based
+//! interaction (Duriez et al. 2009, as SOFA's needle scenes).
+//!
+//! * before puncture the tip meets the top surface as a unilateral contact; when the contact
+//!   force passes `interaction.puncture_force_n` the contact point becomes the entry point;
+//! * inside, the tip's lateral rows are bilateral and its axial row holds up to
+//!   `interaction.cutting_force_n` (cutting), against the material point at the tip, re-located
+//!   after every step;
+//! * every `interaction.coupling_spacing_m` of tip path a coupling point is made at the tip's
+//!   material point; each step it is projected onto the current centreline, its lateral rows
+//!   are bilateral and its axial row slides at `interaction.shaft_friction_force_n`; points the
+//!   tip retracts past are removed, and retracting past the entry point leaves the tissue.
+//!
+//! See [`step`](self) for the algorithm and units.
+
+mod build;
+mod finish;
+mod frame;
+mod material;
+mod report;
+mod rows;
+mod scene;
+mod sensitivity;
+mod step;
+
+pub use frame::frame_around;
+pub use material::MaterialPoint;
+pub use report::{StageTimings, StepReport};
+pub use rows::BlockKind;
+pub use scene::{CouplingPoint, Insertion};
+pub use sensitivity::Sensitivities;

@@ -1,0 +1,227 @@
+//! The insertion scene: tissue, needle, robot base and the interaction state between them.
+
+use nalgebra::{DMatrix, UnitQuaternion, Vector3};
+
+use super::build::{build_needle, build_tissue};
+use super::material::MaterialPoint;
+use super::rows::{Block, SparseRow};
+use crate::constraints::{ConstraintSolver, Law, SolveReport};
+use crate::error::Result;
+use crate::needle::{rcm_orientation, Needle, NodalLoads};
+use crate::scene::SceneConfig;
+use crate::tissue::Tissue;
+
+/// A coupling point: a tissue material point the needle passes through.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingPoint {
+    /// The tissue point.
+    pub material: MaterialPoint,
+    /// Tip path length (m, along the needle, from the entry point) when it was made.
+    pub path_m: f64,
+    /// Whether it is the entry point (made at puncture).
+    pub entry: bool,
+}
+
+/// Interaction state carried from step to step.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Interaction {
+    /// The tip is inside the tissue.
+    pub(crate) punctured: bool,
+    /// Surface point the tip presses on before puncture.
+    pub(crate) contact: Option<MaterialPoint>,
+    /// Material point at the tip (inside the tissue).
+    pub(crate) tip_material: Option<MaterialPoint>,
+    /// Coupling points in path order (entry first).
+    pub(crate) couplings: Vec<CouplingPoint>,
+    /// Tip path length since the entry (m): advances and retreats with the tip's axial motion.
+    pub(crate) tip_path_m: f64,
+}
+
+/// Work buffers of the step in progress (reused; sized by the largest constraint set so far).
+#[derive(Debug, Default)]
+pub(crate) struct StepWork {
+    pub(crate) begun: bool,
+    pub(crate) blocks: Vec<Block>,
+    pub(crate) laws: Vec<Law>,
+    pub(crate) needle_rows: Vec<SparseRow>,
+    pub(crate) tissue_rows: Vec<SparseRow>,
+    /// `A_n^-1 H_n^T`, needle free DOFs x rows, column-major.
+    pub(crate) xn: Vec<f64>,
+    /// `A_t^-1 H_t^T`, tissue reduced DOFs x rows, column-major.
+    pub(crate) xt: Vec<f64>,
+    /// Compliance (m/N).
+    pub(crate) w: DMatrix<f64>,
+    /// Free violations without base motion (m).
+    pub(crate) delta_free: Vec<f64>,
+    /// Free violations including the commanded base motion (m).
+    pub(crate) delta_command: Vec<f64>,
+    /// Forces of the solve without base motion (N).
+    pub(crate) lambda0: Vec<f64>,
+    /// Final forces (N).
+    pub(crate) lambda: Vec<f64>,
+    pub(crate) report0: Option<SolveReport>,
+    pub(crate) needle_positions: Vec<Vector3<f64>>,
+    pub(crate) needle_orientations: Vec<UnitQuaternion<f64>>,
+    pub(crate) needle_scratch: Vec<f64>,
+    pub(crate) tissue_scratch: Vec<f64>,
+    pub(crate) timings: super::report::StageTimings,
+}
+
+/// Tissue, needle, robot base and their constraint-based interaction, stepped in time.
+///
+/// A step is taken either at once ([`Insertion::step`], a given base translation) or in two
+/// phases for control: [`Insertion::begin_step`] (free motion, constraints, compliance and the
+/// constraint solve with the base held), then [`Insertion::sensitivities`] and
+/// [`Insertion::finish_step`] with the chosen base translation. The base orientation always
+/// follows the remote centre of motion (the entry point, the origin).
+pub struct Insertion {
+    pub(crate) config: SceneConfig,
+    pub(crate) tissue: Tissue,
+    pub(crate) needle: Needle,
+    pub(crate) solver: ConstraintSolver,
+    pub(crate) rcm_m: Vector3<f64>,
+    pub(crate) interaction: Interaction,
+    pub(crate) work: StepWork,
+    pub(crate) tissue_loads: Vec<Vector3<f64>>,
+    pub(crate) needle_loads: NodalLoads,
+    pub(crate) step_index: usize,
+    pub(crate) time_s: f64,
+}
+
+impl std::fmt::Debug for Insertion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Insertion")
+            .field("step", &self.step_index)
+            .field("tissue_dofs", &self.tissue.dof_count())
+            .field("needle_dofs", &self.needle.free_dofs())
+            .field("punctured", &self.interaction.punctured)
+            .field("coupling_points", &self.interaction.couplings.len())
+            .finish()
+    }
+}
+
+impl Insertion {
+    /// Builds the scene of a validated configuration: meshed foam with its fixed faces, a straight
+    /// needle along `+z` whose tip is `simulation.tip_start_height_m` above the entry point.
+    pub fn new(config: SceneConfig) -> Result<Self> {
+        config.validate()?;
+        let tissue = build_tissue(&config)?;
+        let needle = build_needle(&config)?;
+        let g = Vector3::from(config.simulation.gravity_m_s2);
+        let tissue_loads = tissue.masses().iter().map(|&m| g * m).collect();
+        let mut needle_loads = NodalLoads::zeros(needle.node_count());
+        let node_mass = config.needle.density_kg_m3
+            * needle.section().area_m2
+            * needle.params().element_length_m();
+        for (i, f) in needle_loads.forces.iter_mut().enumerate() {
+            let share = if i == 0 || i + 1 == needle.node_count() {
+                0.5
+            } else {
+                1.0
+            };
+            *f = g * (share * node_mass);
+        }
+        let solver = ConstraintSolver::new(config.solver_settings())?;
+        Ok(Self {
+            config,
+            tissue,
+            needle,
+            solver,
+            rcm_m: Vector3::zeros(),
+            interaction: Interaction::default(),
+            work: StepWork::default(),
+            tissue_loads,
+            needle_loads,
+            step_index: 0,
+            time_s: 0.0,
+        })
+    }
+
+    /// The configuration the scene was built from.
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// The tissue.
+    pub fn tissue(&self) -> &Tissue {
+        &self.tissue
+    }
+
+    /// The needle.
+    pub fn needle(&self) -> &Needle {
+        &self.needle
+    }
+
+    /// The remote centre of motion (m, world): the entry point.
+    pub fn rcm_m(&self) -> Vector3<f64> {
+        self.rcm_m
+    }
+
+    /// Time step (s).
+    pub fn dt_s(&self) -> f64 {
+        self.config.simulation.dt_s
+    }
+
+    /// Largest base translation per step and axis (m).
+    pub fn step_limit_m(&self) -> f64 {
+        self.config.controller.robot_speed_limit_m_s * self.dt_s()
+    }
+
+    /// Steps taken.
+    pub fn step_index(&self) -> usize {
+        self.step_index
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Whether the tip is inside the tissue.
+    pub fn punctured(&self) -> bool {
+        self.interaction.punctured
+    }
+
+    /// Coupling points in path order (entry point first).
+    pub fn coupling_points(&self) -> &[CouplingPoint] {
+        &self.interaction.couplings
+    }
+
+    /// Tip path length since the entry point (m).
+    pub fn tip_path_m(&self) -> f64 {
+        self.interaction.tip_path_m
+    }
+
+    /// Base (effector) position (m, world).
+    pub fn base_position_m(&self) -> Vector3<f64> {
+        self.needle.positions()[0]
+    }
+
+    /// Tip position (m, world).
+    pub fn tip_position_m(&self) -> Vector3<f64> {
+        self.needle.tip_position()
+    }
+
+    /// Tissue position of the entry point (m, world), once punctured.
+    pub fn entry_point_m(&self) -> Option<Vector3<f64>> {
+        let c = self.interaction.couplings.first().filter(|c| c.entry)?;
+        Some(
+            c.material
+                .position(self.tissue.mesh().tets(), self.tissue.positions()),
+        )
+    }
+
+    /// Rest position of the entry point (m, world), once punctured.
+    pub fn entry_rest_point_m(&self) -> Option<Vector3<f64>> {
+        let c = self.interaction.couplings.first().filter(|c| c.entry)?;
+        Some(
+            c.material
+                .position(self.tissue.mesh().tets(), self.tissue.mesh().nodes()),
+        )
+    }
+
+    /// Base orientation for a base at `base_m` under the remote centre of motion.
+    pub fn rcm_orientation_for(&self, base_m: &Vector3<f64>) -> Result<UnitQuaternion<f64>> {
+        rcm_orientation(base_m, &self.rcm_m)
+    }
+}

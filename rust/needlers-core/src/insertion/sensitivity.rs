@@ -1,0 +1,210 @@
+//! Sensitivities of the tip and of the entry point to the base translation, from the
+//! linearised constrained system of the step in progress (same factorisations, rows and `W`).
+//!
+//! With the base held, the step's solve gives forces `lambda0` and an active set `a` (rows held
+//! exactly: lateral rows, sticking axial rows, pressing contact). A base translation `dq` moves
+//! the base by `d_b = G dq` (translation plus the RCM rotation), which changes the needle's free
+//! motion by `dv = A_n^-1 (-(h + r_K) S_fb) G dq` and the free violations by `D dq`,
+//! `D = h H_n dv`. Holding the active rows, `W_aa d lambda_a = -D_a dq`, so
+//!
+//! ```text
+//! J_tip = h dv_tip - h^2 X_n,tip,a W_aa^-1 D_a
+//! J_ent = F_lat h^2 E X_t,a W_aa^-1 D_a
+//! ```
+//!
+//! with `X = A^-1 H^T`, `E` the entry material point's interpolation and `F_lat` the two lateral
+//! directions there. Sliding rows keep their force (`d lambda = 0`), separated contact rows stay
+//! inactive.
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, Matrix2x3, Matrix3, SVector, Vector2, Vector3};
+
+use super::rows::BlockKind;
+use super::scene::Insertion;
+use crate::constraints::Law;
+use crate::error::{NeedlersError, Result};
+
+/// Base translation step (m) of the central difference of the RCM orientation.
+const RCM_DIFFERENCE_STEP_M: f64 = 1e-6;
+/// Axial rows whose force is within this fraction of the threshold count as sliding.
+const SLIDING_FRACTION: f64 = 1.0 - 1e-9;
+
+/// First-order response of the step in progress to the base translation `dq`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensitivities {
+    /// `d P_tip / d dq` (dimensionless).
+    pub tip_jacobian: Matrix3<f64>,
+    /// Tip position at the end of the step with the base held (m).
+    pub predicted_tip_m: Vector3<f64>,
+    /// `d g_ent / d dq` (dimensionless); zero before the entry point is active.
+    pub entry_jacobian: Matrix2x3<f64>,
+    /// Entry point's lateral displacement from its rest position at the end of the step with
+    /// the base held (m), in the two lateral directions of the needle there.
+    pub entry_gap_m: Vector2<f64>,
+    /// Rows held in the linearisation.
+    pub active_rows: usize,
+    /// Time to compute them (s).
+    pub time_s: f64,
+}
+
+impl Insertion {
+    /// Sensitivities of the step begun by [`Insertion::begin_step`]; see the module docs.
+    pub fn sensitivities(&mut self) -> Result<Sensitivities> {
+        if !self.work.begun {
+            return Err(NeedlersError::Solver(
+                "sensitivities need begin_step first".into(),
+            ));
+        }
+        let t0 = Instant::now();
+        let dt = self.dt_s();
+        let nn = self.needle.free_dofs();
+        let tip = 6 * (self.needle.node_count() - 2);
+        // G: base motion per unit translation (central difference of the RCM rotation).
+        let mut dv = [vec![0.0; nn], vec![0.0; nn], vec![0.0; nn]];
+        for (i, out) in dv.iter_mut().enumerate() {
+            let e = Vector3::ith(i, RCM_DIFFERENCE_STEP_M);
+            let g: SVector<f64, 6> =
+                (self.base_motion(&e)? - self.base_motion(&-e)?) / (2.0 * RCM_DIFFERENCE_STEP_M);
+            self.base_response(&g, out)?;
+        }
+        let mut tip_jacobian = Matrix3::from_fn(|r, c| dt * dv[c][tip + r]);
+        let w = &self.work;
+        let active = active_rows(&w.laws, &w.lambda0);
+        let a = active.len();
+        let mut predicted_tip_m = w.needle_positions[self.needle.node_count() - 1];
+        for (c, &l) in w.lambda0.iter().enumerate() {
+            for k in 0..3 {
+                predicted_tip_m[k] += dt * dt * w.xn[c * nn + tip + k] * l;
+            }
+        }
+        let mut entry_jacobian = Matrix2x3::zeros();
+        let mut entry_gap_m = Vector2::zeros();
+        if a > 0 {
+            let d = DMatrix::from_fn(a, 3, |r, c| {
+                dt * w.needle_rows[active[r]].dot_column(&dv[c], nn, 0)
+            });
+            // Same relative shift as the constraint solver uses on redundant rows.
+            let shift = 1e-10
+                * (0..a)
+                    .map(|r| w.w[(active[r], active[r])])
+                    .fold(0.0, f64::max);
+            let w_aa = DMatrix::from_fn(a, a, |r, c| {
+                w.w[(active[r], active[c])] + if r == c { shift } else { 0.0 }
+            });
+            let chol = w_aa.cholesky().ok_or_else(|| {
+                NeedlersError::Solver(
+                    "the active constraint compliance is not positive definite".into(),
+                )
+            })?;
+            let y = chol.solve(&d);
+            for r in 0..3 {
+                for c in 0..3 {
+                    let corr: f64 = (0..a)
+                        .map(|j| w.xn[active[j] * nn + tip + r] * y[(j, c)])
+                        .sum();
+                    tip_jacobian[(r, c)] -= dt * dt * corr;
+                }
+            }
+            if let Some(entry) = self.entry_block() {
+                let tets = self.tissue.mesh().tets();
+                let nt = self.tissue.dof_count();
+                let b = &w.blocks[entry];
+                let nodes = tets[b.material.tet];
+                // E X_t column c: the entry point's displacement per unit row force.
+                let ex = |c: usize| -> Vector3<f64> {
+                    let mut v = Vector3::zeros();
+                    for (k, &n) in nodes.iter().enumerate() {
+                        if let Some(dof) = self.tissue.dof_of_node(n) {
+                            for i in 0..3 {
+                                v[i] += b.material.weights[k] * w.xt[c * nt + dof + i];
+                            }
+                        }
+                    }
+                    v
+                };
+                let mut final0 = b.material.position(tets, self.tissue.predicted_positions());
+                for (c, &l) in w.lambda0.iter().enumerate() {
+                    if l != 0.0 {
+                        final0 -= dt * dt * l * ex(c);
+                    }
+                }
+                let rest = b.material.position(tets, self.tissue.mesh().nodes());
+                let lateral = [b.frame[1], b.frame[2]];
+                for (i, n) in lateral.iter().enumerate() {
+                    entry_gap_m[i] = n.dot(&(final0 - rest));
+                }
+                let ex_active: Vec<Vector3<f64>> = active.iter().map(|&c| ex(c)).collect();
+                for c in 0..3 {
+                    let mut v = Vector3::zeros();
+                    for (j, e) in ex_active.iter().enumerate() {
+                        v += e * y[(j, c)];
+                    }
+                    for (i, n) in lateral.iter().enumerate() {
+                        entry_jacobian[(i, c)] = dt * dt * n.dot(&v);
+                    }
+                }
+            }
+        }
+        Ok(Sensitivities {
+            tip_jacobian,
+            predicted_tip_m,
+            entry_jacobian,
+            entry_gap_m,
+            active_rows: a,
+            time_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Index of the entry point's block among the step's blocks.
+    fn entry_block(&self) -> Option<usize> {
+        self.work
+            .blocks
+            .iter()
+            .position(|b| b.kind == BlockKind::Entry)
+    }
+}
+
+/// Rows held exactly by the solution `lambda` of `laws`.
+fn active_rows(laws: &[Law], lambda: &[f64]) -> Vec<usize> {
+    let mut active = Vec::new();
+    let mut r = 0;
+    for law in laws {
+        match *law {
+            Law::Bilateral => active.push(r),
+            Law::Unilateral => {
+                if lambda[r] > 0.0 {
+                    active.push(r);
+                }
+            }
+            Law::ThresholdSlide { limit } => {
+                if lambda[r].abs() < SLIDING_FRACTION * limit {
+                    active.push(r);
+                }
+            }
+            Law::AxialThreshold { limit } => {
+                if lambda[r].abs() < SLIDING_FRACTION * limit {
+                    active.push(r);
+                }
+                active.push(r + 1);
+                active.push(r + 2);
+            }
+            Law::AxialRange { lower, upper } => {
+                let l = lambda[r];
+                if l > SLIDING_FRACTION * lower && l < SLIDING_FRACTION * upper {
+                    active.push(r);
+                }
+                active.push(r + 1);
+                active.push(r + 2);
+            }
+            Law::CoulombFriction { .. } => {
+                // Not used by the insertion; treat its rows as held when pressing.
+                if lambda[r] > 0.0 {
+                    active.extend([r, r + 1, r + 2]);
+                }
+            }
+        }
+        r += law.rows();
+    }
+    active
+}

@@ -1,0 +1,276 @@
+//! The coupled step (SOFA `FreeMotionAnimationLoop`): free motion of both bodies, constraint
+//! rows, compliance `W = h^2 (H_n A_n^-1 H_n^T + H_t A_t^-1 H_t^T)`, constraint solve,
+//! corrections, commit.
+//!
+//! Both bodies step in velocities with backward Euler, `A dv = b`, so a constraint force
+//! `lambda` (N) acting over the step is the impulse `h lambda` and moves a point by
+//! `h^2 A^-1 H^T lambda`: `W` is in m/N and `lambda` compares directly with force thresholds.
+//!
+//! The robot's base translation `dq` enters after assembly, linearly: the needle's free motion
+//! gains `A_n^-1 (-(h + r_K) S_fb d_b)`, where `d_b` is the base motion (translation `dq` and
+//! the rotation that keeps the needle's axis through the remote centre of motion).
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, SVector, Vector3};
+
+use super::frame::frame_around;
+use super::material::MaterialPoint;
+use super::report::StageTimings;
+use super::rows::{needle_row, tissue_row, Block, BlockKind};
+use super::scene::Insertion;
+use crate::constraints::{Law, SolveReport};
+use crate::error::{NeedlersError, Result};
+use crate::needle::centreline_point_of;
+
+/// Tip height above the surface (m) from which the contact row is included before puncture.
+const CONTACT_MARGIN_M: f64 = 0.002;
+
+impl Insertion {
+    /// Phase 1 of a step: assembles and factorises both bodies, computes their free motion with
+    /// the base held, builds the constraint blocks and the compliance, and solves the constraint
+    /// problem. Errors (a solver failure, divergence) name the step; the state is unchanged.
+    pub fn begin_step(&mut self) -> Result<()> {
+        self.begin_step_inner().map_err(|e| self.at_step(e))
+    }
+
+    fn begin_step_inner(&mut self) -> Result<()> {
+        let dt = self.dt_s();
+        let mut timings = StageTimings::default();
+        self.work.begun = false;
+        // The base pose is the committed one: its velocity for this step comes with the command.
+        let (b, q) = (self.needle.positions()[0], self.needle.orientations()[0]);
+        self.needle.set_base_pose(b, q)?;
+
+        let t0 = Instant::now();
+        self.needle.assemble_step(dt, &self.needle_loads)?;
+        self.tissue.assemble_step(dt, &self.tissue_loads)?;
+        let tissue_t = self.tissue.last_step_timings();
+        timings.factorization_s = tissue_t.factorization_s;
+        timings.assembly_s = t0.elapsed().as_secs_f64() - timings.factorization_s;
+
+        let t1 = Instant::now();
+        self.needle.free_motion()?;
+        self.tissue.free_motion()?;
+        timings.free_motion_s = t1.elapsed().as_secs_f64();
+
+        let t2 = Instant::now();
+        self.build_blocks()?;
+        self.build_compliance(dt)?;
+        timings.compliance_s = t2.elapsed().as_secs_f64();
+
+        let t3 = Instant::now();
+        let m = self.work.delta_free.len();
+        self.work.lambda0.clear();
+        self.work.lambda0.resize(m, 0.0);
+        self.work.report0 = Some(self.solve_constraints(false)?);
+        timings.constraint_solve_s = t3.elapsed().as_secs_f64();
+        self.work.timings = timings;
+        self.work.begun = true;
+        Ok(())
+    }
+
+    /// Blocks of the current interaction state, at the start-of-step configuration.
+    fn build_blocks(&mut self) -> Result<()> {
+        let tets = self.tissue.mesh().tets();
+        let x = self.tissue.positions();
+        let last = self.needle.params().elements - 1;
+        let tip = self.needle.tip_position();
+        let tip_dir = self.needle.tip_direction().into_inner();
+        let inter = &mut self.interaction;
+        let blocks = &mut self.work.blocks;
+        blocks.clear();
+        if !inter.punctured {
+            let (lo, hi) = self.tissue.mesh().bounding_box();
+            let over_top = tip.x > lo.x && tip.x < hi.x && tip.y > lo.y && tip.y < hi.y;
+            if over_top && tip.z > lo.z - CONTACT_MARGIN_M {
+                if inter.contact.is_none() {
+                    let surface = Vector3::new(tip.x, tip.y, lo.z + 1e-12);
+                    inter.contact = self
+                        .tissue
+                        .mesh()
+                        .locate(&surface)
+                        .map(|(tet, weights)| MaterialPoint { tet, weights });
+                }
+                if let Some(material) = inter.contact {
+                    blocks.push(Block {
+                        kind: BlockKind::TipContact,
+                        law: Law::Unilateral,
+                        element: last,
+                        s: 1.0,
+                        material,
+                        frame: [-Vector3::z(), Vector3::x(), Vector3::y()],
+                    });
+                }
+            }
+            return Ok(());
+        }
+        let spacing = self.config.interaction.coupling_spacing_m;
+        if let Some(material) = inter.tip_material {
+            // Advancing must overcome the cutting force; retracting only the friction.
+            let law = Law::AxialRange {
+                lower: -self.config.interaction.cutting_force_n,
+                upper: self.config.interaction.shaft_friction_force_n,
+            };
+            blocks.push(Block {
+                kind: BlockKind::TipCutting,
+                law,
+                element: last,
+                s: 1.0,
+                material,
+                frame: frame_around(&tip_dir),
+            });
+        }
+        for c in &inter.couplings {
+            // Points close behind the tip would duplicate the tip's rows (singular W).
+            if inter.tip_path_m - c.path_m < 0.5 * spacing {
+                continue;
+            }
+            let p_t = c.material.position(tets, x);
+            let proj = self.needle.project(&p_t)?;
+            let point = self.needle.centreline_point(proj.element, proj.s)?;
+            blocks.push(Block {
+                kind: if c.entry {
+                    BlockKind::Entry
+                } else {
+                    BlockKind::Shaft
+                },
+                law: Law::AxialThreshold {
+                    limit: self.config.interaction.shaft_friction_force_n,
+                },
+                element: proj.element,
+                s: proj.s,
+                material: c.material,
+                frame: frame_around(&point.tangent.into_inner()),
+            });
+        }
+        Ok(())
+    }
+
+    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, `X_t = A_t^-1 H_t^T` and `W`.
+    fn build_compliance(&mut self, dt: f64) -> Result<()> {
+        let w = &mut self.work;
+        w.laws.clear();
+        w.needle_rows.clear();
+        w.tissue_rows.clear();
+        w.delta_free.clear();
+        self.needle
+            .predicted_configuration(&mut w.needle_positions, &mut w.needle_orientations);
+        let tets = self.tissue.mesh().tets();
+        let x_free = self.tissue.predicted_positions();
+        for block in &w.blocks {
+            w.laws.push(block.law);
+            let point = self.needle.centreline_point(block.element, block.s)?;
+            let free_point = centreline_point_of(
+                &w.needle_positions,
+                &w.needle_orientations,
+                block.element,
+                block.s,
+            )?;
+            let gap = free_point.position - block.material.position(tets, x_free);
+            for dir in &block.frame[..block.law.rows()] {
+                w.needle_rows
+                    .push(needle_row(block.element, &point.jacobian, dir));
+                w.tissue_rows.push(tissue_row(
+                    &block.material,
+                    tets,
+                    |n| self.tissue.dof_of_node(n),
+                    dir,
+                ));
+                w.delta_free.push(dir.dot(&gap));
+            }
+        }
+        let m = w.delta_free.len();
+        let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());
+        w.xn.clear();
+        w.xn.resize(nn * m, 0.0);
+        w.needle_scratch.resize(nn, 0.0);
+        for (r, row) in w.needle_rows.iter().enumerate() {
+            w.needle_scratch.iter_mut().for_each(|v| *v = 0.0);
+            row.scatter(1.0, &mut w.needle_scratch);
+            self.needle
+                .solve_with_factor(&w.needle_scratch, &mut w.xn[r * nn..(r + 1) * nn])?;
+        }
+        w.xt.clear();
+        w.xt.resize(nt * m, 0.0);
+        for (r, row) in w.tissue_rows.iter().enumerate() {
+            row.scatter(1.0, &mut w.xt[r * nt..(r + 1) * nt]);
+        }
+        self.tissue.solve_columns_with_factor(&mut w.xt, m)?;
+        let h2 = dt * dt;
+        w.w = DMatrix::zeros(m, m);
+        for c in 0..m {
+            for r in 0..m {
+                let v = w.needle_rows[r].dot_column(&w.xn, nn, c)
+                    + w.tissue_rows[r].dot_column(&w.xt, nt, c);
+                w.w[(r, c)] = h2 * v;
+            }
+        }
+        // Exact symmetry (the two triangles differ by round-off only).
+        for c in 0..m {
+            for r in 0..c {
+                let avg = 0.5 * (w.w[(r, c)] + w.w[(c, r)]);
+                w.w[(r, c)] = avg;
+                w.w[(c, r)] = avg;
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves the constraint problem with the free violations without (`with_command == false`)
+    /// or with the commanded base motion, warm-started from the held-base forces.
+    pub(crate) fn solve_constraints(&mut self, with_command: bool) -> Result<SolveReport> {
+        let w = &mut self.work;
+        let (delta, lambda) = if with_command {
+            w.lambda.clone_from(&w.lambda0);
+            (&w.delta_command, &mut w.lambda)
+        } else {
+            (&w.delta_free, &mut w.lambda0)
+        };
+        if delta.is_empty() {
+            return Ok(SolveReport {
+                method: crate::constraints::SolveMethod::DirectCholesky,
+                iterations: 0,
+                converged: true,
+                residual_m: 0.0,
+                max_bilateral_residual_m: 0.0,
+            });
+        }
+        let report = self.solver.solve(&w.w, delta, &w.laws, lambda)?;
+        report.ensure_converged(&format!("step {}", self.step_index))?;
+        Ok(report)
+    }
+
+    /// Base motion over the step for a translation `dq` (m): translation, then the rotation
+    /// vector (rad) from the current base orientation to the RCM orientation at the new base.
+    pub(crate) fn base_motion(&self, dq: &Vector3<f64>) -> Result<SVector<f64, 6>> {
+        let b = self.needle.positions()[0];
+        let q_now = self.needle.orientations()[0];
+        let q_new = self.rcm_orientation_for(&(b + dq))?;
+        let rot = (q_new * q_now.inverse()).scaled_axis();
+        Ok(SVector::<f64, 6>::from_iterator(
+            dq.iter().chain(rot.iter()).copied(),
+        ))
+    }
+
+    /// Velocity change of the needle's free DOFs caused by the base motion `d_b` (into `out`).
+    pub(crate) fn base_response(&mut self, d_b: &SVector<f64, 6>, out: &mut [f64]) -> Result<()> {
+        let impulse = self.needle.base_motion_impulse(d_b)?;
+        let rhs = &mut self.work.needle_scratch;
+        rhs.iter_mut().for_each(|v| *v = 0.0);
+        rhs[..6].copy_from_slice(impulse.as_slice());
+        self.needle.solve_with_factor(rhs, out)
+    }
+
+    /// Adds a step context to an error.
+    pub(crate) fn at_step(&self, e: NeedlersError) -> NeedlersError {
+        let k = self.step_index;
+        match e {
+            NeedlersError::Diverged(m) => NeedlersError::Diverged(format!("step {k}: {m}")),
+            NeedlersError::Solver(m) if !m.contains("step") => {
+                NeedlersError::Solver(format!("step {k}: {m}"))
+            }
+            other => other,
+        }
+    }
+}
