@@ -11,6 +11,7 @@ fn class_name(error: &NeedlersError) -> &'static str {
         NeedlersError::InvalidMesh(_) => "InvalidMeshError",
         NeedlersError::Solver(_) => "SolverError",
         NeedlersError::Diverged(_) => "DivergenceError",
+        NeedlersError::Config(_) => "ConfigError",
     }
 }
 
