@@ -3,13 +3,26 @@
 Public API (SI units, world frame with ``z`` into the tissue):
 
 - :func:`box_mesh`, :class:`Mesh`, :class:`Tissue`: the co-rotational tetrahedral tissue model;
+- :class:`Needle`, :func:`rcm_orientation`: the co-rotational Timoshenko needle and its RCM base orientation;
 - :mod:`needlers.press`: compression checks against closed forms;
 - :mod:`needlers.errors`: the exception tree under :class:`NeedlersError`.
 """
 
-from needlers import errors, press
-from needlers._core import VERSION as __version__
+from needlers import _core, errors, press
 from needlers.errors import NeedlersError
+from needlers.needle import Needle, rcm_orientation
 from needlers.tissue import Mesh, Tissue, box_mesh
 
-__all__ = ["Mesh", "NeedlersError", "Tissue", "__version__", "box_mesh", "errors", "press"]
+__version__: str = _core.VERSION
+
+__all__ = [
+    "Mesh",
+    "Needle",
+    "NeedlersError",
+    "Tissue",
+    "__version__",
+    "box_mesh",
+    "errors",
+    "press",
+    "rcm_orientation",
+]

@@ -26,12 +26,16 @@ def float_array(name: str, value: Any, shape: Sequence[int | None]) -> FloatArra
     try:
         array = np.asarray(value)
     except Exception as error:  # ragged lists and other non-array input
-        raise InvalidParameterError(f"`{name}` must be an array of shape {_shape_text(shape)}: {error}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be an array of shape {_shape_text(shape)}: {error}"
+        ) from None
     if array.dtype == np.bool_ or not (
         np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
     ):
         raise InvalidParameterError(f"`{name}` must hold real numbers (float64), got dtype {array.dtype}")
-    if array.ndim != len(shape) or any(e is not None and e != s for e, s in zip(shape, array.shape)):
+    if array.ndim != len(shape) or any(
+        e is not None and e != s for e, s in zip(shape, array.shape, strict=True)
+    ):
         raise InvalidParameterError(
             f"`{name}` must have shape {_shape_text(shape)}, got {tuple(array.shape)}"
         )
@@ -51,7 +55,9 @@ def index_array(name: str, value: Any, shape: Sequence[int | None]) -> IntArray:
         array = array.astype(np.int64)  # an empty Python list arrives as float64
     if not np.issubdtype(array.dtype, np.integer):
         raise InvalidParameterError(f"`{name}` must hold integer indices (int64), got dtype {array.dtype}")
-    if array.ndim != len(shape) or any(e is not None and e != s for e, s in zip(shape, array.shape)):
+    if array.ndim != len(shape) or any(
+        e is not None and e != s for e, s in zip(shape, array.shape, strict=True)
+    ):
         raise InvalidParameterError(
             f"`{name}` must have shape {_shape_text(shape)}, got {tuple(array.shape)}"
         )
@@ -75,3 +81,18 @@ def positive(name: str, value: float, *, allow_zero: bool = False) -> float:
         expected = ">= 0" if allow_zero else "> 0"
         raise InvalidParameterError(f"`{name}` must be finite and {expected}, got {value!r}")
     return number
+
+
+def real(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float (range checks are left to the caller or the core)."""
+    # ascontiguousarray turns a 0-d array into shape (1,).
+    return float(float_array(name, value, ()).reshape(-1)[0])
+
+
+def integer(name: str, value: Any, *, minimum: int) -> int:
+    """Return ``value`` as an int >= ``minimum``; floats and bools are refused, not rounded."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
+    return int(value)

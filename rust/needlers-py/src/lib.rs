@@ -3,6 +3,7 @@
 
 mod arrays;
 mod errors;
+mod needle;
 mod tissue;
 
 use pyo3::prelude::*;
@@ -11,6 +12,9 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+    #[pymodule_export]
+    use super::needle::{quaternion_from_matrix, quaternion_from_wxyz, rcm_orientation, PyNeedle};
 
     #[pymodule_export]
     use super::tissue::{box_mesh, PyTissue};
