@@ -5,7 +5,8 @@ from :class:`ValueError`, numerical failures from :class:`RuntimeError`, so gene
 
 - ``NeedlersError``
     - ``InvalidParameterError`` (``ValueError``): a parameter has the wrong shape, dtype or value.
-    - ``InvalidMeshError`` (``ValueError``): a mesh index is out of range or an element is degenerate/inverted.
+    - ``InvalidMeshError`` (``ValueError``): a mesh index is out of range or an element is degenerate or
+      inverted.
     - ``ConfigError`` (``ValueError``): a scene configuration has an unknown, missing or out-of-range key.
     - ``SolverError`` (``RuntimeError``): a factorisation or linear solve failed (e.g. a singular system).
     - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values or inverted elements.

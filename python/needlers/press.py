@@ -39,7 +39,9 @@ class PressResult:
         return abs(self.stiffness_n_per_m - self.analytic_stiffness_n_per_m) / self.analytic_stiffness_n_per_m
 
 
-def analytic_stiffness(mode: PressMode, young_pa: float, poisson: float, area_m2: float, height_m: float) -> float:
+def analytic_stiffness(
+    mode: PressMode, young_pa: float, poisson: float, area_m2: float, height_m: float
+) -> float:
     """Closed-form stiffness [N/m] of the block in ``mode`` (see the module docs)."""
     if mode == "unconfined":
         modulus = young_pa

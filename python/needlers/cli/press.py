@@ -8,7 +8,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from needlers.press import PressMode, press as run_press
+from needlers.press import PressMode
+from needlers.press import press as run_press
 
 
 def press(
@@ -16,7 +17,9 @@ def press(
     mode: Annotated[
         str, typer.Option(help="'unconfined' (lubricated platens) or 'confined' (frictionless side walls).")
     ] = "unconfined",
-    corotational: Annotated[bool, typer.Option(help="Solve the co-rotational (nonlinear) equilibrium.")] = False,
+    corotational: Annotated[
+        bool, typer.Option(help="Solve the co-rotational (nonlinear) equilibrium.")
+    ] = False,
     young_pa: Annotated[float, typer.Option(help="Young's modulus of the foam [Pa].")] = 30e3,
     poisson: Annotated[float, typer.Option(help="Poisson's ratio of the foam.")] = 0.45,
 ) -> None:
