@@ -8,6 +8,7 @@ import typer
 
 from needlers import __version__
 from needlers.cli.press import press
+from needlers.cli.train import train
 
 app = typer.Typer(
     name="needlers",
@@ -17,6 +18,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.command(name="press")(press)
+app.command(name="train")(train)
 
 
 def _show_version(value: bool) -> None:
