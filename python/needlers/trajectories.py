@@ -1,0 +1,353 @@
+"""Reference trajectories for the needle tip: straight training lines and curved evaluation paths.
+
+Units are SI (m, s) in the world frame: ``z`` points into the tissue, the foam's top face is ``z = 0`` and
+the entry point (the remote centre of motion) is the origin.
+
+- A straight trajectory is the segment from ``start_m`` to ``end_m``.
+- A curved trajectory is a straight one plus a sine overlay along the world ``x`` or ``y`` axis,
+  ``P(u) = start + u d + A sin(pi u / S) axis`` for the line parameter ``u`` in ``[0, S]`` (``d`` the unit
+  direction, ``S`` the straight length), so it starts and ends on the straight line.
+
+Positions along a trajectory are addressed by arc length ``s`` in ``[0, length_m]``; the target advances
+along the path at the insertion speed and then stays at the end (:meth:`Trajectory.target_at`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from needlers.errors import InvalidParameterError
+
+FloatArray = npt.NDArray[np.float64]
+Kind = Literal["straight", "curved"]
+Axis = Literal["x", "y"]
+Vector3 = tuple[float, float, float]
+
+# Foam block of the default scene: x, y in [-0.05, 0.05] m, z in [0, 0.14] m.
+FOAM_HALF_WIDTH_M = 0.05
+FOAM_DEPTH_M = 0.14
+
+# Samples of the line parameter used to tabulate arc length (curved paths only); the trapezoid rule on a
+# smooth integrand is accurate to ~1e-10 of the length at this resolution.
+_ARC_SAMPLES = 4097
+_MIN_LENGTH_M = 1e-9
+_AXES: dict[str, int] = {"x": 0, "y": 1}
+_DICT_KEYS = {"trajectory_id", "kind", "start_m", "end_m", "amplitude_m", "axis"}
+
+
+def _vector(name: str, value: Any) -> Vector3:
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"`{name}` must be 3 real numbers [m], got {value!r}") from None
+    if array.shape != (3,):
+        raise InvalidParameterError(f"`{name}` must be 3 real numbers [m], got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InvalidParameterError(f"`{name}` must be finite, got {tuple(float(v) for v in array)}")
+    return (float(array[0]), float(array[1]), float(array[2]))
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise InvalidParameterError(f"`{name}` must be finite, got {value!r}")
+    return number
+
+
+def _positive(name: str, value: Any) -> float:
+    number = _finite(name, value)
+    if number <= 0.0:
+        raise InvalidParameterError(f"`{name}` must be > 0, got {value!r}")
+    return number
+
+
+def _check_inside(name: str, point: Sequence[float], *, allow_top: bool) -> None:
+    x, y, z = point
+    lateral_ok = abs(x) <= FOAM_HALF_WIDTH_M and abs(y) <= FOAM_HALF_WIDTH_M
+    depth_ok = (z >= 0.0 if allow_top else z > 0.0) and z <= FOAM_DEPTH_M
+    if not (lateral_ok and depth_ok):
+        z_range = "[0, 0.14]" if allow_top else "(0, 0.14]"
+        raise InvalidParameterError(
+            f"`{name}` must lie inside the foam (x, y in [-0.05, 0.05] m, z in {z_range} m), "
+            f"got ({x:.6g}, {y:.6g}, {z:.6g}) m"
+        )
+
+
+def _trajectory_id(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < 0:
+        raise InvalidParameterError(f"`trajectory_id` must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A reference path for the needle tip.
+
+    ``start_m`` and ``end_m`` are the end points [m]; ``kind`` is ``"straight"`` or ``"curved"``; curved
+    paths add ``amplitude_m * sin(pi u / S)`` along ``axis`` (``"x"`` or ``"y"``). Build them with
+    :func:`straight` and :func:`curved`; the constructor validates every field.
+    """
+
+    start_m: Vector3
+    end_m: Vector3
+    kind: Kind = "straight"
+    trajectory_id: int = 0
+    amplitude_m: float = 0.0
+    axis: Axis | None = None
+
+    def __post_init__(self) -> None:
+        start = _vector("start_m", self.start_m)
+        end = _vector("end_m", self.end_m)
+        object.__setattr__(self, "start_m", start)
+        object.__setattr__(self, "end_m", end)
+        object.__setattr__(self, "trajectory_id", _trajectory_id(self.trajectory_id))
+        _check_inside("start_m", start, allow_top=True)
+        _check_inside("end_m", end, allow_top=False)
+        chord = math.dist(start, end)
+        if chord < _MIN_LENGTH_M:
+            raise InvalidParameterError(
+                f"`end_m` must differ from `start_m` (a zero-length trajectory), got both {end} m"
+            )
+        if self.kind == "straight":
+            if self.axis is not None or self.amplitude_m != 0.0:
+                raise InvalidParameterError(
+                    "a straight trajectory takes no `axis` or `amplitude_m`, got "
+                    f"axis={self.axis!r}, amplitude_m={self.amplitude_m!r}"
+                )
+        elif self.kind == "curved":
+            if self.axis not in _AXES:
+                raise InvalidParameterError(f"`axis` must be 'x' or 'y', got {self.axis!r}")
+            object.__setattr__(self, "amplitude_m", _finite("amplitude_m", self.amplitude_m))
+            lateral = self._line_points(np.linspace(0.0, chord, 257))[:, :2]
+            if np.max(np.abs(lateral)) > FOAM_HALF_WIDTH_M:
+                raise InvalidParameterError(
+                    f"`amplitude_m` = {self.amplitude_m!r} takes the curve outside the foam "
+                    "(x, y in [-0.05, 0.05] m)"
+                )
+        else:
+            raise InvalidParameterError(f"`kind` must be 'straight' or 'curved', got {self.kind!r}")
+
+    @property
+    def chord_length_m(self) -> float:
+        """Straight-line distance from start to end [m] (``S`` of the sine overlay)."""
+        return math.dist(self.start_m, self.end_m)
+
+    @cached_property
+    def _arc_table(self) -> tuple[FloatArray, FloatArray]:
+        """Line parameter ``u`` samples and the arc length reached at each."""
+        chord = self.chord_length_m
+        u = np.linspace(0.0, chord, _ARC_SAMPLES if self.kind == "curved" else 2)
+        if self.kind == "straight":
+            return u, u.copy()
+        direction = (np.asarray(self.end_m) - np.asarray(self.start_m)) / chord
+        slope = self.amplitude_m * math.pi / chord * np.cos(math.pi * u / chord)
+        tangent = np.tile(direction, (u.size, 1))
+        tangent[:, _AXES[str(self.axis)]] += slope
+        speed = np.linalg.norm(tangent, axis=1)
+        arc = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u))))
+        return u, arc
+
+    @property
+    def length_m(self) -> float:
+        """Arc length of the path [m] (the chord length for a straight trajectory)."""
+        return float(self._arc_table[1][-1])
+
+    def _line_points(self, u: FloatArray) -> FloatArray:
+        chord = self.chord_length_m
+        start = np.asarray(self.start_m)
+        direction = (np.asarray(self.end_m) - start) / chord
+        points: FloatArray = start[None, :] + u[:, None] * direction[None, :]
+        if self.kind == "curved":
+            points[:, _AXES[str(self.axis)]] += self.amplitude_m * np.sin(math.pi * u / chord)
+        return points
+
+    def points(self, s_m: npt.ArrayLike) -> FloatArray:
+        """Points (N, 3) [m] at arc lengths ``s_m`` (N,), clamped to ``[0, length_m]``."""
+        s = np.atleast_1d(np.asarray(s_m, dtype=np.float64))
+        if s.ndim != 1 or not np.all(np.isfinite(s)):
+            raise InvalidParameterError("`s_m` must be a finite scalar or 1-D array of arc lengths [m]")
+        u_table, arc_table = self._arc_table
+        u = np.asarray(np.interp(np.clip(s, 0.0, arc_table[-1]), arc_table, u_table), dtype=np.float64)
+        return self._line_points(u)
+
+    def point(self, s_m: float) -> FloatArray:
+        """The point (3,) [m] at arc length ``s_m``, clamped to ``[0, length_m]``."""
+        point: FloatArray = self.points(_finite("s_m", s_m))[0]
+        return point
+
+    def target_at(self, time_s: float, speed_m_s: float) -> FloatArray:
+        """Target (3,) [m] at ``time_s`` >= 0 when advancing at ``speed_m_s`` > 0; stays at the end."""
+        time = _finite("time_s", time_s)
+        if time < 0.0:
+            raise InvalidParameterError(f"`time_s` must be >= 0, got {time_s!r}")
+        speed = _positive("speed_m_s", speed_m_s)
+        return self.point(speed * time)
+
+    def duration_s(self, speed_m_s: float) -> float:
+        """Time [s] for the target to reach the end at ``speed_m_s``."""
+        return self.length_m / _positive("speed_m_s", speed_m_s)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able description; :meth:`from_dict` rebuilds an equal trajectory."""
+        data: dict[str, Any] = {
+            "trajectory_id": self.trajectory_id,
+            "kind": self.kind,
+            "start_m": list(self.start_m),
+            "end_m": list(self.end_m),
+        }
+        if self.kind == "curved":
+            data["amplitude_m"] = self.amplitude_m
+            data["axis"] = self.axis
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Trajectory:
+        """Rebuild a trajectory from :meth:`to_dict` output (unknown or missing keys are refused)."""
+        if not isinstance(data, Mapping):
+            raise InvalidParameterError(f"a trajectory description must be a mapping, got {data!r}")
+        unknown = set(data) - _DICT_KEYS
+        if unknown:
+            raise InvalidParameterError(
+                f"unknown trajectory keys {sorted(unknown)}; expected {sorted(_DICT_KEYS)}"
+            )
+        missing = {"trajectory_id", "kind", "start_m", "end_m"} - set(data)
+        if missing:
+            raise InvalidParameterError(f"trajectory description lacks keys {sorted(missing)}")
+        return cls(
+            start_m=data["start_m"],
+            end_m=data["end_m"],
+            kind=data["kind"],
+            trajectory_id=data["trajectory_id"],
+            amplitude_m=data.get("amplitude_m", 0.0),
+            axis=data.get("axis"),
+        )
+
+
+def straight(
+    end_m: Sequence[float], start_m: Sequence[float] = (0.0, 0.0, 0.0), trajectory_id: int = 0
+) -> Trajectory:
+    """A straight trajectory from ``start_m`` (default: the entry point) to ``end_m`` [m]."""
+    return Trajectory(
+        start_m=_vector("start_m", start_m), end_m=_vector("end_m", end_m), trajectory_id=trajectory_id
+    )
+
+
+def curved(
+    end_m: Sequence[float],
+    amplitude_m: float = 0.01,
+    axis: Axis = "x",
+    start_m: Sequence[float] = (0.0, 0.0, 0.0),
+    trajectory_id: int = 0,
+) -> Trajectory:
+    """The straight trajectory to ``end_m`` plus ``amplitude_m * sin(pi u / S)`` along ``axis``."""
+    return Trajectory(
+        start_m=_vector("start_m", start_m),
+        end_m=_vector("end_m", end_m),
+        kind="curved",
+        trajectory_id=trajectory_id,
+        amplitude_m=amplitude_m,
+        axis=axis,
+    )
+
+
+def _counts(name: str, value: Any) -> tuple[int, int]:
+    try:
+        nx, ny = value
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"`{name}` must be two integers >= 1, got {value!r}") from None
+    for count in (nx, ny):
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+            raise InvalidParameterError(f"`{name}` must be two integers >= 1, got {value!r}")
+    return int(nx), int(ny)
+
+
+def _range(name: str, value: Any) -> tuple[float, float]:
+    try:
+        low, high = value
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"`{name}` must be (min, max) [m], got {value!r}") from None
+    low, high = _finite(name, low), _finite(name, high)
+    if low > high:
+        raise InvalidParameterError(f"`{name}` must have min <= max, got {value!r}")
+    return low, high
+
+
+def _axis_positions(low: float, high: float, count: int) -> FloatArray:
+    if count == 1:
+        return np.array([0.5 * (low + high)])
+    return np.linspace(low, high, count)
+
+
+def training_grid(
+    depth_m: float = 0.11,
+    x_range_m: tuple[float, float] = (-0.021, 0.021),
+    y_range_m: tuple[float, float] = (-0.009, 0.009),
+    counts: tuple[int, int] = (15, 7),
+) -> list[Trajectory]:
+    """Straight trajectories from the entry point to a regular grid of endpoints at ``depth_m``.
+
+    ``counts`` = (points along x, points along y); ids run 0..nx*ny-1 with x varying fastest. The default
+    is the 15 x 7 grid at 3 mm pitch over x in [-21, 21] mm, y in [-9, 9] mm, 110 mm deep.
+    """
+    depth = _positive("depth_m", depth_m)
+    nx, ny = _counts("counts", counts)
+    xs = _axis_positions(*_range("x_range_m", x_range_m), nx)
+    ys = _axis_positions(*_range("y_range_m", y_range_m), ny)
+    return [
+        straight((float(x), float(y), depth), trajectory_id=iy * nx + ix)
+        for iy, y in enumerate(ys)
+        for ix, x in enumerate(xs)
+    ]
+
+
+def _offset_positions(low: float, high: float, training_count: int, count: int) -> FloatArray:
+    """``count`` positions at the training pitch, centred on the training grid, half a pitch off it."""
+    if training_count < 2:
+        raise InvalidParameterError(
+            f"the training grid needs >= 2 points per axis to define a pitch, got {training_count}"
+        )
+    pitch = (high - low) / (training_count - 1)
+    centre_index = 0.5 * (training_count - 1)
+    first_index = math.floor(centre_index - 0.5 * (count - 1)) + 0.5
+    return np.asarray(low + pitch * (first_index + np.arange(count)), dtype=np.float64)
+
+
+def curved_set(
+    depth_m: float = 0.11,
+    x_range_m: tuple[float, float] = (-0.021, 0.021),
+    y_range_m: tuple[float, float] = (-0.009, 0.009),
+    training_counts: tuple[int, int] = (15, 7),
+    counts: tuple[int, int] = (10, 10),
+    amplitude_m: float = 0.01,
+) -> list[Trajectory]:
+    """Curved evaluation trajectories with endpoints off the training grid.
+
+    Endpoints form a ``counts`` grid at the training pitch, centred on the training grid and offset from
+    it by half a pitch along x and y (so none is a training endpoint). Ids 0..n-1 carry the sine along
+    x, ids n..2n-1 the same endpoints with the sine along y (n = 100 by default).
+    """
+    depth = _positive("depth_m", depth_m)
+    tx, ty = _counts("training_counts", training_counts)
+    nx, ny = _counts("counts", counts)
+    xs = _offset_positions(*_range("x_range_m", x_range_m), tx, nx)
+    ys = _offset_positions(*_range("y_range_m", y_range_m), ty, ny)
+    endpoints = [(float(x), float(y), depth) for y in ys for x in xs]
+    axes: tuple[Axis, Axis] = ("x", "y")
+    return [
+        curved(end, amplitude_m=amplitude_m, axis=axis, trajectory_id=a * len(endpoints) + i)
+        for a, axis in enumerate(axes)
+        for i, end in enumerate(endpoints)
+    ]
+
+
+__all__ = ["Trajectory", "curved", "curved_set", "straight", "training_grid"]
