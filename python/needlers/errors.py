@@ -7,6 +7,7 @@ from :class:`ValueError`, numerical failures from :class:`RuntimeError`, so gene
     - ``InvalidParameterError`` (``ValueError``): a parameter has the wrong shape, dtype or value.
     - ``InvalidMeshError`` (``ValueError``): a mesh index is out of range or an element is degenerate/inverted.
     - ``ConfigError`` (``ValueError``): a scene configuration has an unknown, missing or out-of-range key.
+    - ``DatasetError`` (``ValueError``): a dataset folder is missing, corrupt, or from another configuration.
     - ``SolverError`` (``RuntimeError``): a factorisation or linear solve failed (e.g. a singular system).
     - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values or inverted elements.
 """
@@ -30,6 +31,10 @@ class ConfigError(NeedlersError, ValueError):
     """A scene configuration is invalid; the message names the key."""
 
 
+class DatasetError(NeedlersError, ValueError):
+    """A dataset folder is missing, corrupt, or was made with a different configuration."""
+
+
 class SolverError(NeedlersError, RuntimeError):
     """A linear system could not be factorised or solved."""
 
@@ -40,6 +45,7 @@ class DivergenceError(NeedlersError, RuntimeError):
 
 __all__ = [
     "ConfigError",
+    "DatasetError",
     "DivergenceError",
     "InvalidMeshError",
     "InvalidParameterError",

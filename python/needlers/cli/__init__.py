@@ -7,6 +7,8 @@ from typing import Annotated
 import typer
 
 from needlers import __version__
+from needlers.cli.dataset import app as dataset_app
+from needlers.cli.generate import generate
 from needlers.cli.press import press
 
 app = typer.Typer(
@@ -17,6 +19,8 @@ app = typer.Typer(
     add_completion=False,
 )
 app.command(name="press")(press)
+app.command(name="generate")(generate)
+app.add_typer(dataset_app, name="dataset")
 
 
 def _show_version(value: bool) -> None:

@@ -1,0 +1,77 @@
+"""``needlers generate``: simulate the training insertions and write a dataset folder."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from needlers.dataset.generate import default_trajectories, resolve_scene_toml
+from needlers.dataset.generate import generate as run_generate
+from needlers.errors import NeedlersError
+
+_GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+def _grid(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    match = _GRID.match(text)
+    if match is None or int(match[1]) < 1 or int(match[2]) < 1:
+        raise typer.BadParameter(
+            f"expected NXxNY with counts >= 1 (e.g. 15x7), got {text!r}", param_hint="--grid"
+        )
+    return int(match[1]), int(match[2])
+
+
+def generate(
+    name: Annotated[
+        str, typer.Argument(help="Dataset name; the folder is datasets/<name> unless --out.")
+    ] = "training",
+    noise_mm: Annotated[
+        float, typer.Option(help="Half-width of the uniform target noise per axis, in mm.")
+    ] = 0.25,
+    seed: Annotated[int, typer.Option(help="Base seed; each trajectory's noise seed derives from it.")] = 0,
+    scene: Annotated[
+        Path | None,
+        typer.Option(help="Scene TOML overriding the built-in defaults.", exists=True, dir_okay=False),
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default datasets/<name>).")] = None,
+    overwrite: Annotated[
+        bool, typer.Option(help="Replace a folder made with another configuration.")
+    ] = False,
+    grid: Annotated[
+        str | None, typer.Option(help="Endpoint grid counts NXxNY (default: the scene's, 15x7).")
+    ] = None,
+    depth_mm: Annotated[
+        float | None, typer.Option(help="Endpoint depth in mm (default: the scene's, 110).")
+    ] = None,
+) -> None:
+    """Simulate straight insertions to a grid of endpoints and store one row per control step."""
+    counts = _grid(grid)
+    try:
+        scene_text = scene.read_text(encoding="utf-8") if scene is not None else None
+        trajectories = None
+        if counts is not None or depth_mm is not None:
+            trajectories = default_trajectories(
+                resolve_scene_toml(scene_text),
+                depth_m=None if depth_mm is None else depth_mm * 1e-3,
+                counts=counts,
+            )
+        summary = run_generate(
+            out if out is not None else Path("datasets") / name,
+            trajectories=trajectories,
+            noise_m=noise_mm * 1e-3,
+            seed=seed,
+            scene_toml=scene_text,
+            workers=workers,
+            overwrite=overwrite,
+        )
+    except (NeedlersError, OSError) as error:
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(code=1) from None
+    if summary.failures:
+        raise typer.Exit(code=1)

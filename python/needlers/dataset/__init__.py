@@ -1,0 +1,29 @@
+"""Simulated insertion datasets: generation, reading, splitting and checks.
+
+A dataset is a folder with one Parquet shard per trajectory (``shard-00042.parquet``) and a
+``_manifest.json`` recording the configuration, the column table, shard checksums and failures. The
+columns are documented in :mod:`needlers.dataset.schema`.
+"""
+
+from needlers.dataset.generate import GenerateSummary, generate, trajectory_seed
+from needlers.dataset.info import column_summary, info, validate
+from needlers.dataset.manifest import load_manifest
+from needlers.dataset.read import read_dataset
+from needlers.dataset.schema import COLUMNS, INPUT_COLUMNS, OUTPUT_COLUMNS, SCHEMA_VERSION
+from needlers.dataset.split import split_rows
+
+__all__ = [
+    "COLUMNS",
+    "INPUT_COLUMNS",
+    "OUTPUT_COLUMNS",
+    "SCHEMA_VERSION",
+    "GenerateSummary",
+    "column_summary",
+    "generate",
+    "info",
+    "load_manifest",
+    "read_dataset",
+    "split_rows",
+    "trajectory_seed",
+    "validate",
+]

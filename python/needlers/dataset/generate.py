@@ -1,0 +1,371 @@
+"""Dataset generation: one simulated insertion per trajectory, one Parquet shard each, resumable.
+
+Each trajectory's noise seed is derived from ``(seed, trajectory_id)`` alone, so the rows do not depend
+on the number of workers or on the order in which trajectories finish. Workers are separate processes
+started with the ``spawn`` method (safe with the native core's threads); ``workers=1`` runs inline.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import polars as pl
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from needlers import __version__
+from needlers.dataset.manifest import (
+    MANIFEST_NAME,
+    Configuration,
+    configuration_differences,
+    load_manifest,
+    new_manifest,
+    shard_records,
+    write_manifest,
+)
+from needlers.dataset.schema import conform
+from needlers.dataset.shards import ShardRecord, shard_files, shard_problem, temp_files, write_shard
+from needlers.errors import DatasetError, InvalidParameterError
+from needlers.trajectories import Trajectory, training_grid
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+DATASETS_DIR = Path("datasets")
+CONTROLLER = "inverse"
+
+
+class Runner(Protocol):
+    """Simulates one insertion and returns its rows (the signature of ``needlers.rollout.run_insertion``)."""
+
+    def __call__(
+        self, trajectory: Trajectory, *, scene_toml: str | None, noise_m: float, seed: int
+    ) -> pl.DataFrame: ...
+
+
+@dataclass(frozen=True)
+class GenerateSummary:
+    """What a :func:`generate` call produced."""
+
+    folder: Path
+    rows: int
+    trajectories: int
+    generated: int
+    reused: int
+    failures: tuple[tuple[int, str], ...]
+    wall_time_s: float
+
+
+def dataset_folder(name_or_folder: str | os.PathLike[str]) -> Path:
+    """A bare name (no path separator) means ``datasets/<name>``; anything else is a folder path."""
+    text = os.fspath(name_or_folder)
+    if not text:
+        raise InvalidParameterError("`name_or_folder` must be a dataset name or folder, got ''")
+    is_bare = not isinstance(name_or_folder, os.PathLike) and os.sep not in text and "/" not in text
+    return DATASETS_DIR / text if is_bare and text not in (".", "..") else Path(text)
+
+
+def trajectory_seed(seed: int, trajectory_id: int) -> int:
+    """The noise seed of one trajectory: a ``SeedSequence`` child keyed by the trajectory id."""
+    sequence = np.random.SeedSequence(entropy=seed, spawn_key=(trajectory_id,))
+    return int(sequence.generate_state(1, np.uint64)[0])
+
+
+def resolve_scene_toml(scene_toml: str | None) -> str:
+    """The complete scene configuration (defaults merged with ``scene_toml``) as TOML text."""
+    # Imported here: only generation needs the simulator (reading and splitting datasets do not).
+    from needlers.simulation import Simulator  # type: ignore[import-not-found, unused-ignore]
+
+    text: str = Simulator(scene_toml).scene_toml
+    return text
+
+
+def default_trajectories(
+    scene_text: str, *, depth_m: float | None = None, counts: tuple[int, int] | None = None
+) -> list[Trajectory]:
+    """The training grid of the scene's ``[trajectory]`` section; ``depth_m``/``counts`` override it."""
+    try:
+        section = tomllib.loads(scene_text)["trajectory"]
+        x_range = tuple(section["grid_x_m"])
+        y_range = tuple(section["grid_y_m"])
+        scene_depth = section["depth_m"]
+        scene_counts = tuple(section["grid_counts"])
+    except (tomllib.TOMLDecodeError, KeyError, TypeError) as error:
+        raise DatasetError(
+            f"the scene's [trajectory] section cannot define the training grid: {error!r}"
+        ) from None
+    return training_grid(
+        depth_m=scene_depth if depth_m is None else depth_m,
+        x_range_m=x_range,
+        y_range_m=y_range,
+        counts=scene_counts if counts is None else counts,
+    )
+
+
+@dataclass(frozen=True)
+class _Task:
+    runner: Runner
+    trajectory: dict[str, Any]
+    scene_toml: str
+    noise_m: float
+    seed: int
+    folder: str
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    trajectory_id: int
+    record: ShardRecord | None
+    error: str | None
+
+
+def _check_rows(frame: pl.DataFrame, trajectory: Trajectory) -> None:
+    if frame.height == 0:
+        raise DatasetError("the rollout returned no rows")
+    if frame["trajectory_id"].n_unique() != 1 or frame["trajectory_id"][0] != trajectory.trajectory_id:
+        raise DatasetError(f"rows carry trajectory ids other than {trajectory.trajectory_id}")
+    if frame["trajectory_kind"].n_unique() != 1 or frame["trajectory_kind"][0] != trajectory.kind:
+        raise DatasetError(f"rows carry trajectory kinds other than {trajectory.kind!r}")
+    if not frame["step"].equals(pl.Series("step", np.arange(frame.height, dtype=np.int32))):
+        raise DatasetError("the step column is not 0, 1, 2, ... in order")
+
+
+def _run_trajectory(task: _Task) -> _Outcome:
+    """Worker body: simulate one trajectory and write its shard; errors become a recorded failure."""
+    trajectory = Trajectory.from_dict(task.trajectory)
+    try:
+        frame = task.runner(trajectory, scene_toml=task.scene_toml, noise_m=task.noise_m, seed=task.seed)
+        frame = conform(frame)
+        _check_rows(frame, trajectory)
+        record = write_shard(Path(task.folder), trajectory.trajectory_id, frame)
+    except Exception as error:  # one failing trajectory must not stop the others
+        return _Outcome(trajectory.trajectory_id, None, f"{type(error).__name__}: {error}")
+    return _Outcome(trajectory.trajectory_id, record, None)
+
+
+def _remove_dataset_files(folder: Path) -> None:
+    for path in [*shard_files(folder), *temp_files(folder), folder / MANIFEST_NAME]:
+        path.unlink(missing_ok=True)
+
+
+def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool) -> dict[int, ShardRecord]:
+    """Create or check the folder; return the intact shards to keep, by trajectory id."""
+    if folder.exists() and not folder.is_dir():
+        raise DatasetError(f"{str(folder)!r} exists and is not a folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    hint = "pass overwrite=True (CLI: --overwrite) to replace it"
+    if overwrite:
+        _remove_dataset_files(folder)
+        return {}
+    if not (folder / MANIFEST_NAME).exists():
+        if any(folder.iterdir()):
+            raise DatasetError(f"{str(folder)!r} is not empty and has no {MANIFEST_NAME}; {hint}")
+        return {}
+    manifest = load_manifest(folder)
+    differences = configuration_differences(manifest, configuration)
+    if differences:
+        raise DatasetError(
+            f"{str(folder)!r} holds a dataset made with a different configuration "
+            f"({', '.join(differences)} differ); {hint}"
+        )
+    wanted = {t["trajectory_id"] for t in configuration.trajectories}
+    keep = {
+        r.trajectory_id: r
+        for r in shard_records(manifest)
+        if r.trajectory_id in wanted and shard_problem(folder, r) is None
+    }
+    kept_files = {r.file for r in keep.values()}
+    for path in [*shard_files(folder), *temp_files(folder)]:
+        if path.name not in kept_files:
+            path.unlink()
+    return keep
+
+
+def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[_Outcome]:
+    if workers == 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield _run_trajectory(task)
+        return
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context)
+    try:
+        futures: list[Future[_Outcome]] = [pool.submit(_run_trajectory, task) for task in tasks]
+        for future in as_completed(futures):
+            try:
+                yield future.result()
+            except BrokenProcessPool:
+                raise DatasetError(
+                    "a worker process died (killed, out of memory, or unable to start); finished shards are "
+                    "kept in the manifest, so rerunning resumes"
+                ) from None
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _progress(enabled: bool, console: Console) -> Progress:
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("trajectories"),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not enabled,
+    )
+
+
+def _check_settings(noise_m: float, seed: int, workers: int) -> None:
+    if not isinstance(noise_m, (int, float)) or not math.isfinite(noise_m) or noise_m < 0.0:
+        raise InvalidParameterError(f"`noise_m` must be finite and >= 0, got {noise_m!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidParameterError(f"`seed` must be an integer >= 0, got {seed!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+
+
+def _check_trajectories(trajectories: Iterable[Trajectory]) -> list[Trajectory]:
+    chosen = list(trajectories)
+    if not chosen:
+        raise InvalidParameterError("`trajectories` must hold at least one trajectory, got none")
+    for item in chosen:
+        if not isinstance(item, Trajectory):
+            raise InvalidParameterError(f"`trajectories` must hold Trajectory objects, got {item!r}")
+    ids = [t.trajectory_id for t in chosen]
+    duplicates = sorted({i for i in ids if ids.count(i) > 1})
+    if duplicates:
+        raise InvalidParameterError(
+            f"`trajectories` must have distinct trajectory ids, repeated: {duplicates}"
+        )
+    return sorted(chosen, key=lambda t: t.trajectory_id)
+
+
+def _print_summary(console: Console, summary: GenerateSummary) -> None:
+    console.print(
+        f"{summary.folder}: {summary.rows} rows from {summary.trajectories - len(summary.failures)}"
+        f"/{summary.trajectories} trajectories ({summary.generated} simulated, {summary.reused} kept), "
+        f"{len(summary.failures)} failed, wall time {summary.wall_time_s:.1f} s"
+    )
+    for trajectory_id, error in summary.failures:
+        console.print(
+            f"  [red]trajectory {trajectory_id} failed:[/red] {error}", markup=True, highlight=False
+        )
+
+
+def generate(
+    name_or_folder: str | os.PathLike[str],
+    *,
+    trajectories: Iterable[Trajectory] | None = None,
+    noise_m: float = 0.00025,
+    seed: int = 0,
+    scene_toml: str | None = None,
+    workers: int = 2,
+    overwrite: bool = False,
+    runner: Runner | None = None,
+    progress: bool = True,
+) -> GenerateSummary:
+    """Simulate every trajectory and write its rows as a Parquet shard in the dataset folder.
+
+    ``name_or_folder``: a bare name means ``datasets/<name>``. ``trajectories`` defaults to the training
+    grid of the scene's ``[trajectory]`` section. ``noise_m`` is the half-width [m] of the uniform noise
+    on the target per axis and step; ``seed`` the base seed; ``scene_toml`` overrides the built-in scene.
+    Rerunning with the same configuration keeps intact shards and redoes missing or damaged ones; a
+    folder made with another configuration is refused unless ``overwrite=True``. ``runner`` defaults to
+    ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``.
+    """
+    started = time.perf_counter()
+    _check_settings(noise_m, seed, workers)
+    folder = dataset_folder(name_or_folder)
+    scene_text = resolve_scene_toml(scene_toml)
+    chosen = _check_trajectories(default_trajectories(scene_text) if trajectories is None else trajectories)
+    if runner is None:
+        from needlers.rollout import run_insertion  # type: ignore[import-not-found, unused-ignore]
+
+        runner = run_insertion
+    configuration = Configuration(
+        scene_toml=scene_text,
+        seed=seed,
+        noise_m=float(noise_m),
+        controller=CONTROLLER,
+        trajectories=tuple(t.to_dict() for t in chosen),
+    )
+    shards = _prepare_folder(folder, configuration, overwrite)
+    failures: dict[int, str] = {}
+    manifest = new_manifest(configuration, __version__)
+
+    def save() -> None:
+        manifest["shards"] = [shards[i].to_dict() for i in sorted(shards)]
+        manifest["failures"] = [{"trajectory_id": i, "error": failures[i]} for i in sorted(failures)]
+        write_manifest(folder, manifest)
+
+    save()
+    reused = len(shards)
+    tasks = [
+        _Task(
+            runner,
+            t.to_dict(),
+            scene_text,
+            float(noise_m),
+            trajectory_seed(seed, t.trajectory_id),
+            str(folder),
+        )
+        for t in chosen
+        if t.trajectory_id not in shards
+    ]
+    console = Console()
+    new_rows = 0
+    with _progress(progress, console) as bar:
+        task_id = bar.add_task("generating", total=len(chosen), completed=reused, rate="")
+        for outcome in _outcomes(tasks, workers):
+            if outcome.record is not None:
+                shards[outcome.trajectory_id] = outcome.record
+                new_rows += outcome.record.rows
+            else:
+                failures[outcome.trajectory_id] = str(outcome.error)
+            save()
+            elapsed = max(time.perf_counter() - started, 1e-9)
+            bar.update(task_id, advance=1, rate=f"{new_rows / elapsed:,.0f} samples/s")
+    summary = GenerateSummary(
+        folder=folder,
+        rows=sum(r.rows for r in shards.values()),
+        trajectories=len(chosen),
+        generated=len(tasks) - len(failures),
+        reused=reused,
+        failures=tuple(sorted(failures.items())),
+        wall_time_s=time.perf_counter() - started,
+    )
+    if progress:
+        _print_summary(console, summary)
+    return summary
+
+
+__all__ = [
+    "GenerateSummary",
+    "Runner",
+    "dataset_folder",
+    "default_trajectories",
+    "generate",
+    "resolve_scene_toml",
+    "trajectory_seed",
+]

@@ -1,0 +1,127 @@
+"""The dataset manifest (``_manifest.json``): configuration, column table, shards and failures.
+
+The leading underscore keeps it out of Parquet dataset discovery: pyarrow (and so
+``pandas.read_parquet(folder)``) skips files starting with ``_`` or ``.``, and a ``*.parquet`` glob never
+matches it.
+
+The manifest is rewritten atomically after every finished trajectory, so an interrupted run leaves a
+manifest that lists exactly the shards that were completed and verified.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from needlers.dataset.schema import SCHEMA_VERSION, columns_json
+from needlers.dataset.shards import ShardRecord
+from needlers.errors import DatasetError
+
+MANIFEST_NAME = "_manifest.json"
+FORMAT_NAME = "needlers-dataset"
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """Everything that determines a dataset's rows: a folder is only resumed with an equal configuration."""
+
+    scene_toml: str
+    seed: int
+    noise_m: float
+    controller: str
+    trajectories: tuple[dict[str, Any], ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "scene_toml": self.scene_toml,
+            "seed": self.seed,
+            "noise_m": self.noise_m,
+            "controller": self.controller,
+            "trajectories": [dict(t) for t in self.trajectories],
+        }
+
+
+def new_manifest(configuration: Configuration, package_version: str) -> dict[str, Any]:
+    """A manifest for a fresh folder: no shards or failures yet."""
+    return {
+        "format": FORMAT_NAME,
+        "schema_version": SCHEMA_VERSION,
+        "package_version": package_version,
+        "configuration": configuration.to_dict(),
+        "columns": columns_json(),
+        "shards": [],
+        "failures": [],
+    }
+
+
+def write_manifest(folder: Path, manifest: dict[str, Any]) -> None:
+    """Write the manifest through a temporary file and an atomic rename."""
+    final = folder / MANIFEST_NAME
+    temporary = folder / f".{MANIFEST_NAME}.{os.getpid()}.tmp"
+    try:
+        temporary.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+        os.replace(temporary, final)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def load_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    """The manifest of a dataset folder as a dict; ``DatasetError`` if it is missing or unreadable."""
+    path = Path(folder) / MANIFEST_NAME
+    if not path.is_file():
+        raise DatasetError(f"no {MANIFEST_NAME} in {str(Path(folder))!r}: not a needlers dataset folder")
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise DatasetError(f"cannot read {str(path)!r}: {error}") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT_NAME:
+        raise DatasetError(f"{str(path)!r} is not a needlers dataset manifest (format {FORMAT_NAME!r})")
+    for key in ("schema_version", "configuration", "shards", "failures"):
+        if key not in manifest:
+            raise DatasetError(f"{str(path)!r} lacks the key {key!r}")
+    return manifest
+
+
+def shard_records(manifest: dict[str, Any]) -> list[ShardRecord]:
+    """The manifest's finished shards, sorted by trajectory id."""
+    try:
+        records = [
+            ShardRecord(
+                trajectory_id=int(s["trajectory_id"]),
+                file=str(s["file"]),
+                rows=int(s["rows"]),
+                sha256=str(s["sha256"]),
+            )
+            for s in manifest["shards"]
+        ]
+    except (KeyError, TypeError, ValueError) as error:
+        raise DatasetError(f"malformed shard entry in the manifest: {error}") from None
+    return sorted(records, key=lambda r: r.trajectory_id)
+
+
+def configuration_differences(manifest: dict[str, Any], configuration: Configuration) -> list[str]:
+    """Names of the settings where the folder's configuration differs from ``configuration``."""
+    differences: list[str] = []
+    if manifest.get("schema_version") != SCHEMA_VERSION:
+        differences.append(f"schema_version ({manifest.get('schema_version')} vs {SCHEMA_VERSION})")
+    stored = manifest.get("configuration", {})
+    # A JSON round trip makes tuples lists and keeps floats exact, so the comparison is like for like.
+    wanted = json.loads(json.dumps(configuration.to_dict()))
+    for key, value in wanted.items():
+        if stored.get(key) != value:
+            differences.append("scene" if key == "scene_toml" else key)
+    return differences
+
+
+__all__ = [
+    "MANIFEST_NAME",
+    "Configuration",
+    "configuration_differences",
+    "load_manifest",
+    "new_manifest",
+    "shard_records",
+    "write_manifest",
+]
