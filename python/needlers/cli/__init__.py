@@ -7,6 +7,8 @@ from typing import Annotated
 import typer
 
 from needlers import __version__
+from needlers.cli.dataset import app as dataset_app
+from needlers.cli.generate import generate
 from needlers.cli.press import press
 from needlers.cli.train import train
 
@@ -18,6 +20,8 @@ app = typer.Typer(
     add_completion=False,
 )
 app.command(name="press")(press)
+app.command(name="generate")(generate)
+app.add_typer(dataset_app, name="dataset")
 app.command(name="train")(train)
 
 
