@@ -35,6 +35,7 @@ pub(crate) struct ActiveSetWork {
     matrix: Vec<f64>,
     rhs: Vec<f64>,
     trial: Vec<f64>,
+    target: Vec<f64>,
 }
 
 impl ActiveSetWork {
@@ -116,36 +117,15 @@ impl ActiveSetWork {
             self.free.clear();
             self.free.extend((0..m).filter(|&i| side[i] == Side::Free));
             let free = &self.free;
-            let k = free.len();
-            let mut solved = false;
-            // Rows of coupling points closer than the mesh resolution can be redundant up to
-            // round-off (collinear points in one linear element); a relative diagonal shift of
-            // 1e-10 then picks one of the equivalent force distributions, changing the
-            // violations by ~1e-10 of the compliance times the force (picometres).
-            for shift in [0.0, SINGULAR_SHIFT] {
-                self.matrix.clear();
-                self.matrix
-                    .extend((0..k * k).map(|rc| w[(free[rc / k], free[rc % k])]));
-                let max_diag = (0..k).map(|i| self.matrix[i * k + i]).fold(0.0, f64::max);
-                for i in 0..k {
-                    self.matrix[i * k + i] += shift * max_diag;
-                }
-                self.rhs.clear();
-                self.rhs.extend(free.iter().map(|&i| {
-                    let mut s = -delta_free[i];
-                    for j in 0..m {
-                        if side[j] != Side::Free {
-                            s -= w[(i, j)] * x[j];
-                        }
-                    }
-                    s
-                }));
-                if cholesky_solve(&mut self.matrix, &mut self.rhs, k) {
-                    solved = true;
-                    break;
-                }
-            }
-            if !solved {
+            if !solve_free_block(
+                w,
+                delta_free,
+                side,
+                x,
+                free,
+                &mut self.matrix,
+                &mut self.rhs,
+            ) {
                 return None;
             }
             for (r, &i) in free.iter().enumerate() {
@@ -181,8 +161,141 @@ impl ActiveSetWork {
                 return Some(iteration);
             }
         }
+        // The primal-dual sets can cycle on strongly coupled rows: finish with the primal
+        // active-set method, which changes one row per iteration and cannot cycle on a strictly
+        // convex problem.
+        self.primal(w, delta_free, lambda, tolerance_m, 20 * m + 50)
+    }
+
+    /// Primal active-set method from the current `trial` clamped into the bounds: every
+    /// iterate is feasible; a free solve that leaves the bounds is cut at the first bound hit
+    /// (that row joins its bound), otherwise the bound row whose gradient has the wrong sign
+    /// the most is released; it ends when none has.
+    fn primal(
+        &mut self,
+        w: &DMatrix<f64>,
+        delta_free: &[f64],
+        lambda: &mut [f64],
+        tolerance_m: f64,
+        max_iterations: usize,
+    ) -> Option<usize> {
+        let m = delta_free.len();
+        let (lo, hi) = (&self.lo, &self.hi);
+        let x = &mut self.trial;
+        for i in 0..m {
+            x[i] = x[i].clamp(lo[i], hi[i]);
+            self.side[i] = if x[i] <= lo[i] {
+                Side::Lower
+            } else if x[i] >= hi[i] {
+                Side::Upper
+            } else {
+                Side::Free
+            };
+        }
+        let side = &mut self.side;
+        let y = &mut self.target;
+        y.resize(m, 0.0);
+        for iteration in 1..=max_iterations {
+            self.free.clear();
+            self.free.extend((0..m).filter(|&i| side[i] == Side::Free));
+            let free = &self.free;
+            if !solve_free_block(
+                w,
+                delta_free,
+                side,
+                x,
+                free,
+                &mut self.matrix,
+                &mut self.rhs,
+            ) {
+                return None;
+            }
+            y.copy_from_slice(x);
+            for (r, &i) in free.iter().enumerate() {
+                y[i] = self.rhs[r];
+            }
+            // Ratio test: the largest step toward y that stays within the bounds.
+            let mut alpha = 1.0;
+            let mut blocking = None;
+            for &i in free {
+                let d = y[i] - x[i];
+                let limit = if d < 0.0 { lo[i] } else { hi[i] };
+                if limit.is_finite() && d != 0.0 {
+                    let a = (limit - x[i]) / d;
+                    if a < alpha {
+                        alpha = a.max(0.0);
+                        blocking = Some((i, if d < 0.0 { Side::Lower } else { Side::Upper }));
+                    }
+                }
+            }
+            for &i in free {
+                x[i] += alpha * (y[i] - x[i]);
+            }
+            if let Some((i, bound)) = blocking {
+                x[i] = if bound == Side::Lower { lo[i] } else { hi[i] };
+                side[i] = bound;
+                continue;
+            }
+            // At the free optimum: release the worst bound row with a wrong-signed gradient.
+            let mut worst = None;
+            let mut worst_violation = tolerance_m;
+            for i in 0..m {
+                if side[i] == Side::Free || lo[i] >= hi[i] {
+                    continue;
+                }
+                let g: f64 = delta_free[i] + (0..m).map(|j| w[(i, j)] * x[j]).sum::<f64>();
+                let violation = if side[i] == Side::Lower { -g } else { g };
+                if violation > worst_violation {
+                    worst_violation = violation;
+                    worst = Some(i);
+                }
+            }
+            match worst {
+                Some(i) => side[i] = Side::Free,
+                None => {
+                    lambda.copy_from_slice(x);
+                    return Some(iteration);
+                }
+            }
+        }
         None
     }
+}
+
+/// Solves the free rows of `W x = -delta_free` with the bound rows fixed at their values in `x`,
+/// into `rhs` (free order). A singular block is retried with the relative shift.
+fn solve_free_block(
+    w: &DMatrix<f64>,
+    delta_free: &[f64],
+    side: &[Side],
+    x: &[f64],
+    free: &[usize],
+    matrix: &mut Vec<f64>,
+    rhs: &mut Vec<f64>,
+) -> bool {
+    let (m, k) = (delta_free.len(), free.len());
+    for shift in [0.0, SINGULAR_SHIFT] {
+        matrix.clear();
+        matrix.extend((0..k * k).map(|rc| w[(free[rc / k], free[rc % k])]));
+        let max_diag = (0..k).map(|i| matrix[i * k + i]).fold(0.0, f64::max);
+        for i in 0..k {
+            matrix[i * k + i] += shift * max_diag;
+        }
+        rhs.clear();
+        rhs.extend(free.iter().map(|&i| {
+            let mut s = -delta_free[i];
+            for j in 0..m {
+                if side[j] != Side::Free {
+                    s -= w[(i, j)] * x[j];
+                }
+            }
+            s
+        }));
+        if cholesky_solve(matrix, rhs, k) {
+            return true;
+        }
+    }
+    false
 }
 
 /// In-place dense Cholesky of the row-major `k x k` matrix `a` and solve of `a x = b` into `b`.

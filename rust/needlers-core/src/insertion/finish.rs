@@ -17,8 +17,7 @@ impl Insertion {
     /// RCM. `dq_m` must lie within the speed limit (`controller.robot_speed_limit_m_s * dt` per
     /// axis, with a 1e-12 m allowance).
     pub fn step(&mut self, dq_m: &Vector3<f64>) -> Result<StepReport> {
-        self.check_command(dq_m)?;
-        self.begin_step()?;
+        self.begin_step_with(dq_m)?;
         self.finish_step(dq_m)
     }
 
@@ -58,11 +57,16 @@ impl Insertion {
     fn finish_inner(&mut self, dq_m: &Vector3<f64>) -> Result<StepReport> {
         let dt = self.dt_s();
         let t0 = Instant::now();
-        let d_b = self.base_motion(dq_m)?;
         let nn = self.needle.free_dofs();
         let mut dv_base = vec![0.0; nn];
-        let moved = d_b.iter().any(|v| *v != 0.0);
-        let report = if moved {
+        let report = if *dq_m == self.work.nominal_dq {
+            let w = &mut self.work;
+            dv_base.copy_from_slice(&w.dv_nominal);
+            w.lambda.clone_from(&w.lambda0);
+            w.delta_command.clone_from(&w.delta_nominal);
+            self.work.report0.expect("begun step has a solve report")
+        } else {
+            let d_b = self.base_motion(dq_m)?;
             self.base_response(&d_b, &mut dv_base)?;
             let w = &mut self.work;
             w.delta_command.clone_from(&w.delta_free);
@@ -70,11 +74,6 @@ impl Insertion {
                 w.delta_command[r] += dt * row.dot_column(&dv_base, nn, 0);
             }
             self.solve_constraints(true)?
-        } else {
-            let w = &mut self.work;
-            w.lambda.clone_from(&w.lambda0);
-            w.delta_command.clone_from(&w.delta_free);
-            self.work.report0.expect("begun step has a solve report")
         };
         let solve_s = t0.elapsed().as_secs_f64();
 
@@ -127,6 +126,9 @@ impl Insertion {
             match b.kind {
                 BlockKind::TipContact => {
                     f.contact = l[0];
+                    if l.len() == 3 {
+                        f.tip_lateral = l[1].hypot(l[2]);
+                    }
                     f.contact_blocks += 1;
                 }
                 BlockKind::TipCutting => {
@@ -156,12 +158,14 @@ impl Insertion {
         let dir = self.needle.tip_direction().into_inner();
         let spacing = self.config.interaction.coupling_spacing_m;
         let inter = &mut self.interaction;
+        inter.contact_pressing = !inter.punctured && contact_force_n > 0.0;
         if !inter.punctured {
             if contact_force_n > self.config.interaction.puncture_force_n {
                 let Some(contact) = inter.contact.take() else {
                     return Ok(false);
                 };
                 inter.punctured = true;
+                inter.contact_pressing = false;
                 inter.tip_material = Some(contact);
                 inter.tip_path_m = 0.0;
                 inter.couplings.clear();

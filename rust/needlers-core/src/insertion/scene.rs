@@ -29,6 +29,8 @@ pub(crate) struct Interaction {
     pub(crate) punctured: bool,
     /// Surface point the tip presses on before puncture.
     pub(crate) contact: Option<MaterialPoint>,
+    /// The tip pressed on the surface in the last step (its lateral rows are then held too).
+    pub(crate) contact_pressing: bool,
     /// Material point at the tip (inside the tissue).
     pub(crate) tip_material: Option<MaterialPoint>,
     /// Coupling points in path order (entry first).
@@ -53,9 +55,15 @@ pub(crate) struct StepWork {
     pub(crate) w: DMatrix<f64>,
     /// Free violations without base motion (m).
     pub(crate) delta_free: Vec<f64>,
+    /// Free violations with the nominal base motion of [`Insertion::begin_step_with`] (m).
+    pub(crate) delta_nominal: Vec<f64>,
+    /// Needle velocity change from the nominal base motion (free DOFs).
+    pub(crate) dv_nominal: Vec<f64>,
+    /// The nominal base translation the step was linearised at (m).
+    pub(crate) nominal_dq: Vector3<f64>,
     /// Free violations including the commanded base motion (m).
     pub(crate) delta_command: Vec<f64>,
-    /// Forces of the solve without base motion (N).
+    /// Forces of the solve with the nominal base motion (N).
     pub(crate) lambda0: Vec<f64>,
     /// Final forces (N).
     pub(crate) lambda: Vec<f64>,
@@ -218,6 +226,37 @@ impl Insertion {
             c.material
                 .position(self.tissue.mesh().tets(), self.tissue.mesh().nodes()),
         )
+    }
+
+    /// Places the straight needle at rest along `direction` (unit after normalising, pointing
+    /// into the tissue, `z > 0`) through the entry point, its tip `simulation.tip_start_height_m`
+    /// before the entry point: the robot aligns the needle with the planned path before
+    /// inserting. Only before the first step.
+    pub fn align_needle(&mut self, direction: &Vector3<f64>) -> Result<()> {
+        if self.step_index != 0 {
+            return Err(crate::error::NeedlersError::Solver(
+                "align_needle is only possible before the first step".into(),
+            ));
+        }
+        let norm = direction.norm();
+        if !(norm.is_finite() && norm > 0.0 && direction.z > 0.2 * norm) {
+            return Err(crate::error::NeedlersError::invalid(
+                "direction",
+                format!("({}, {}, {})", direction.x, direction.y, direction.z),
+                "a finite direction into the tissue within 78 degrees of +z",
+            ));
+        }
+        let d = direction / norm;
+        let n = &self.config.needle;
+        let base = self.rcm_m - d * (n.length_m + self.config.simulation.tip_start_height_m);
+        let q = rcm_orientation(&base, &self.rcm_m)?;
+        let le = n.length_m / n.elements as f64;
+        for i in 0..self.needle.node_count() {
+            self.needle
+                .set_node_pose(i, base + d * (i as f64 * le), q)?;
+        }
+        self.needle.zero_velocities();
+        Ok(())
     }
 
     /// Base orientation for a base at `base_m` under the remote centre of motion.

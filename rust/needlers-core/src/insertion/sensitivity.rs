@@ -1,9 +1,10 @@
 //! Sensitivities of the tip and of the entry point to the base translation, from the
 //! linearised constrained system of the step in progress (same factorisations, rows and `W`).
 //!
-//! With the base held, the step's solve gives forces `lambda0` and an active set `a` (rows held
-//! exactly: lateral rows, sticking axial rows, pressing contact). A base translation `dq` moves
-//! the base by `d_b = G dq` (translation plus the RCM rotation), which changes the needle's free
+//! With the nominal base translation `dq0` of [`Insertion::begin_step_with`], the step's solve
+//! gives forces `lambda0` and an active set `a` (rows held exactly: lateral rows, sticking axial
+//! rows, pressing contact). A change `dq` of the base translation moves the base by
+//! `d_b = G dq` (translation plus the RCM rotation), which changes the needle's free
 //! motion by `dv = A_n^-1 (-(h + r_K) S_fb) G dq` and the free violations by `D dq`,
 //! `D = h H_n dv`. Holding the active rows, `W_aa d lambda_a = -D_a dq`, so
 //!
@@ -35,12 +36,14 @@ const SLIDING_FRACTION: f64 = 1.0 - 1e-9;
 pub struct Sensitivities {
     /// `d P_tip / d dq` (dimensionless).
     pub tip_jacobian: Matrix3<f64>,
-    /// Tip position at the end of the step with the base held (m).
+    /// The nominal base translation they linearise about (m).
+    pub nominal_dq_m: Vector3<f64>,
+    /// Tip position at the end of the step with the nominal base translation (m).
     pub predicted_tip_m: Vector3<f64>,
     /// `d g_ent / d dq` (dimensionless); zero before the entry point is active.
     pub entry_jacobian: Matrix2x3<f64>,
     /// Entry point's lateral displacement from its rest position at the end of the step with
-    /// the base held (m), in the two lateral directions of the needle there.
+    /// the nominal base translation (m), in the two lateral directions of the needle there.
     pub entry_gap_m: Vector2<f64>,
     /// Rows held in the linearisation.
     pub active_rows: usize,
@@ -73,6 +76,9 @@ impl Insertion {
         let active = active_rows(&w.laws, &w.lambda0);
         let a = active.len();
         let mut predicted_tip_m = w.needle_positions[self.needle.node_count() - 1];
+        for k in 0..3 {
+            predicted_tip_m[k] += dt * w.dv_nominal[tip + k];
+        }
         for (c, &l) in w.lambda0.iter().enumerate() {
             for k in 0..3 {
                 predicted_tip_m[k] += dt * dt * w.xn[c * nn + tip + k] * l;
@@ -147,6 +153,7 @@ impl Insertion {
             }
         }
         Ok(Sensitivities {
+            nominal_dq_m: w.nominal_dq,
             tip_jacobian,
             predicted_tip_m,
             entry_jacobian,

@@ -27,14 +27,25 @@ use crate::needle::centreline_point_of;
 const CONTACT_MARGIN_M: f64 = 0.002;
 
 impl Insertion {
-    /// Phase 1 of a step: assembles and factorises both bodies, computes their free motion with
-    /// the base held, builds the constraint blocks and the compliance, and solves the constraint
-    /// problem. Errors (a solver failure, divergence) name the step; the state is unchanged.
+    /// Phase 1 of a step with the base held as the nominal motion; see
+    /// [`Insertion::begin_step_with`].
     pub fn begin_step(&mut self) -> Result<()> {
-        self.begin_step_inner().map_err(|e| self.at_step(e))
+        self.begin_step_with(&Vector3::zeros())
     }
 
-    fn begin_step_inner(&mut self) -> Result<()> {
+    /// Phase 1 of a step: assembles and factorises both bodies, computes their free motion,
+    /// builds the constraint blocks and the compliance, and solves the constraint problem with
+    /// the base translated by `nominal_dq_m` (m): the point the sensitivities linearise about (a
+    /// controller passes its previous command, so the active set — the tip cutting or not, the
+    /// shaft sticking or sliding — is that of the motion actually commanded). Errors (a solver
+    /// failure, divergence) name the step; the state is unchanged.
+    pub fn begin_step_with(&mut self, nominal_dq_m: &Vector3<f64>) -> Result<()> {
+        self.check_command(nominal_dq_m)?;
+        self.begin_step_inner(nominal_dq_m)
+            .map_err(|e| self.at_step(e))
+    }
+
+    fn begin_step_inner(&mut self, nominal_dq_m: &Vector3<f64>) -> Result<()> {
         let dt = self.dt_s();
         let mut timings = StageTimings::default();
         self.work.begun = false;
@@ -60,6 +71,7 @@ impl Insertion {
         timings.compliance_s = t2.elapsed().as_secs_f64();
 
         let t3 = Instant::now();
+        self.nominal_response(nominal_dq_m)?;
         let m = self.work.delta_free.len();
         self.work.lambda0.clear();
         self.work.lambda0.resize(m, 0.0);
@@ -93,9 +105,19 @@ impl Insertion {
                         .map(|(tet, weights)| MaterialPoint { tet, weights });
                 }
                 if let Some(material) = inter.contact {
+                    // While pressing, the tip digs into the surface and cannot slide over it
+                    // (lateral rows held); a separated tip meets a frictionless unilateral row.
+                    let law = if inter.contact_pressing {
+                        Law::AxialRange {
+                            lower: 0.0,
+                            upper: f64::MAX,
+                        }
+                    } else {
+                        Law::Unilateral
+                    };
                     blocks.push(Block {
                         kind: BlockKind::TipContact,
-                        law: Law::Unilateral,
+                        law,
                         element: last,
                         s: 1.0,
                         material,
@@ -225,7 +247,7 @@ impl Insertion {
             w.lambda.clone_from(&w.lambda0);
             (&w.delta_command, &mut w.lambda)
         } else {
-            (&w.delta_free, &mut w.lambda0)
+            (&w.delta_nominal, &mut w.lambda0)
         };
         if delta.is_empty() {
             return Ok(SolveReport {
@@ -239,6 +261,27 @@ impl Insertion {
         let report = self.solver.solve(&w.w, delta, &w.laws, lambda)?;
         report.ensure_converged(&format!("step {}", self.step_index))?;
         Ok(report)
+    }
+
+    /// Needle response to the nominal base translation and the violations it gives.
+    fn nominal_response(&mut self, nominal_dq_m: &Vector3<f64>) -> Result<()> {
+        let dt = self.dt_s();
+        let nn = self.needle.free_dofs();
+        let d_b = self.base_motion(nominal_dq_m)?;
+        let mut dv = std::mem::take(&mut self.work.dv_nominal);
+        dv.clear();
+        dv.resize(nn, 0.0);
+        if d_b.iter().any(|v| *v != 0.0) {
+            self.base_response(&d_b, &mut dv)?;
+        }
+        let w = &mut self.work;
+        w.delta_nominal.clone_from(&w.delta_free);
+        for (r, row) in w.needle_rows.iter().enumerate() {
+            w.delta_nominal[r] += dt * row.dot_column(&dv, nn, 0);
+        }
+        w.dv_nominal = dv;
+        w.nominal_dq = *nominal_dq_m;
+        Ok(())
     }
 
     /// Base motion over the step for a translation `dq` (m): translation, then the rotation

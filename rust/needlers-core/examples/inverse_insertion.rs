@@ -1,0 +1,70 @@
+//! Inverse-controlled straight insertion on the default scene toward an endpoint (mm):
+//! prints the tip error along the way and the RMSE.
+//!
+//! Run: `cargo run --release -p needlers-core --example inverse_insertion -- [x_mm y_mm z_mm]`.
+
+use nalgebra::Vector3;
+use needlers_core::control::InverseController;
+use needlers_core::insertion::Insertion;
+use needlers_core::scene::SceneConfig;
+
+fn main() -> needlers_core::Result<()> {
+    let args: Vec<f64> = std::env::args()
+        .skip(1)
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    let end = if args.len() == 3 {
+        Vector3::new(args[0], args[1], args[2]) * 1e-3
+    } else {
+        Vector3::new(0.0, 0.0, 0.11)
+    };
+    let config = match std::env::var("SCENE") {
+        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Err(_) => SceneConfig::default_scene()?,
+    };
+    let speed = config.controller.insertion_speed_m_s;
+    let mut sim = Insertion::new(config.clone())?;
+    let mut controller = InverseController::new(&config)?;
+    if std::env::var("ALIGN").is_ok() {
+        sim.align_needle(&end)?;
+    }
+    let steps = (end.norm() / (speed * sim.dt_s())).ceil() as usize;
+    let (mut sum2, mut n) = (0.0, 0usize);
+    let mut times = Vec::new();
+    for k in 0..steps {
+        let s = ((k + 1) as f64 * speed * sim.dt_s()).min(end.norm());
+        let target = end * (s / end.norm());
+        let (r, c) = controller.step(&mut sim, &target)?;
+        times.push(c.time_s);
+        let err = (r.tip_position_m - target).norm();
+        if r.punctured {
+            sum2 += err * err;
+            n += 1;
+        }
+        if k % 50 == 0 {
+            println!(
+                "step {:4} tip ({:7.3}, {:7.3}, {:7.3}) mm err {:7.1} um cmd ({:6.3},{:6.3},{:6.3}) mm {:?} gap {:.2e} cmd {:.2} ms step {:.2} ms",
+                k,
+                1e3 * r.tip_position_m.x,
+                1e3 * r.tip_position_m.y,
+                1e3 * r.tip_position_m.z,
+                1e6 * err,
+                1e3 * c.displacement_m.x,
+                1e3 * c.displacement_m.y,
+                1e3 * c.displacement_m.z,
+                c.status,
+                c.sensitivities.entry_gap_m.norm(),
+                1e3 * c.time_s,
+                1e3 * r.timings.total_s()
+            );
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "RMSE {:.1} um over {} punctured steps; median command {:.3} ms",
+        1e6 * (sum2 / n.max(1) as f64).sqrt(),
+        n,
+        1e3 * times[times.len() / 2]
+    );
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! The inverse FE controller: each step, the sensitivities of the step in progress feed the
+//! command QP, whose solution is the base translation of that same step.
+//!
+//! The step is linearised about the previous command `dq0` (the motion the robot is making), so
+//! the QP's model of the tip is `P(dq) = P(dq0) + J_tip (dq - dq0)` and of the entry point
+//! `g(dq) = g(dq0) + J_ent (dq - dq0)`: the objective's error and gap terms are
+//! `e = P_target - P(dq0) + J_tip dq0` and `g_ent = g(dq0) - J_ent dq0`.
+
+use std::time::Instant;
+
+use nalgebra::Vector3;
+
+use super::qp::{CommandQp, QpInput, QpStatus, QpWeights};
+use crate::error::Result;
+use crate::insertion::{Insertion, Sensitivities, StepReport};
+use crate::scene::SceneConfig;
+
+/// One command of the inverse controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InverseCommand {
+    /// Base translation for the step (m), within the speed-limit box.
+    pub displacement_m: Vector3<f64>,
+    /// How the QP ended.
+    pub status: QpStatus,
+    /// The linearisation it used.
+    pub sensitivities: Sensitivities,
+    /// Target minus the tip predicted at the end of the step with the nominal command (m).
+    pub tip_error_m: Vector3<f64>,
+    /// QP time (s).
+    pub qp_s: f64,
+    /// Whole command time: sensitivities plus QP (s).
+    pub time_s: f64,
+}
+
+/// The controller: a [`CommandQp`] with the scene's weights and speed limit.
+#[derive(Debug, Clone)]
+pub struct InverseController {
+    qp: CommandQp,
+    last_command_m: Vector3<f64>,
+}
+
+impl InverseController {
+    /// A controller with the `[controller]` weights of `config` and its speed limit per step.
+    pub fn new(config: &SceneConfig) -> Result<Self> {
+        let c = &config.controller;
+        Ok(Self {
+            qp: CommandQp::new(QpWeights {
+                entry_weight: c.entry_weight,
+                regularisation: c.regularisation,
+                step_limit_m: c.robot_speed_limit_m_s * config.simulation.dt_s,
+            })?,
+            last_command_m: Vector3::zeros(),
+        })
+    }
+
+    /// The QP (weights, status counts).
+    pub fn qp(&self) -> &CommandQp {
+        &self.qp
+    }
+
+    /// The nominal command the next step is linearised about (the previous command).
+    pub fn nominal_command_m(&self) -> Vector3<f64> {
+        self.last_command_m
+    }
+
+    /// Forgets the previous command (a new insertion starts from rest).
+    pub fn reset(&mut self) {
+        self.last_command_m = Vector3::zeros();
+    }
+
+    /// Command toward `target_m` (m, world) for the step `sim` has begun
+    /// ([`Insertion::begin_step_with`], ideally at [`InverseController::nominal_command_m`]).
+    pub fn command(
+        &mut self,
+        sim: &mut Insertion,
+        target_m: &Vector3<f64>,
+    ) -> Result<InverseCommand> {
+        let t0 = Instant::now();
+        let sensitivities = sim.sensitivities()?;
+        let dq0 = sensitivities.nominal_dq_m;
+        let tip_error_m = target_m - sensitivities.predicted_tip_m;
+        let t1 = Instant::now();
+        let outcome = self.qp.solve(&QpInput {
+            tip_jacobian: sensitivities.tip_jacobian,
+            tip_error_m: tip_error_m + sensitivities.tip_jacobian * dq0,
+            entry_jacobian: sensitivities.entry_jacobian,
+            entry_gap_m: sensitivities.entry_gap_m - sensitivities.entry_jacobian * dq0,
+        });
+        self.last_command_m = outcome.command_m;
+        let qp_s = t1.elapsed().as_secs_f64();
+        Ok(InverseCommand {
+            displacement_m: outcome.command_m,
+            status: outcome.status,
+            sensitivities,
+            tip_error_m,
+            qp_s,
+            time_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// A full controlled step toward `target_m`: begin, command, finish.
+    pub fn step(
+        &mut self,
+        sim: &mut Insertion,
+        target_m: &Vector3<f64>,
+    ) -> Result<(StepReport, InverseCommand)> {
+        sim.begin_step_with(&self.last_command_m)?;
+        let command = self.command(sim, target_m)?;
+        let mut report = sim.finish_step(&command.displacement_m)?;
+        report.timings.sensitivity_s = command.sensitivities.time_s;
+        report.timings.qp_s = command.qp_s;
+        Ok((report, command))
+    }
+}
