@@ -4,6 +4,7 @@
 mod arrays;
 mod errors;
 mod needle;
+mod simulation;
 mod tissue;
 
 use pyo3::prelude::*;
@@ -15,6 +16,9 @@ mod _core {
 
     #[pymodule_export]
     use super::needle::{quaternion_from_matrix, quaternion_from_wxyz, rcm_orientation, PyNeedle};
+
+    #[pymodule_export]
+    use super::simulation::PySimulator;
 
     #[pymodule_export]
     use super::tissue::{box_mesh, PyTissue};

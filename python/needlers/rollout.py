@@ -1,0 +1,119 @@
+"""Closed-loop insertions: a controller steers the simulated needle along a trajectory, one dataset row per step.
+
+Each step ``k`` the clean target is the trajectory point reached at time ``(k + 1) dt`` at the insertion speed
+(it stays at the end once reached), the noisy target adds ``U(-noise_m, noise_m)`` per axis, and the controller
+turns the effector position and the tip-to-(noisy)-target error into a base command:
+
+- ``"inverse"``: the inverse FE controller (QP on the linearised needle-tissue system, in Rust);
+- an :class:`ElmController`: the ELM predicts the command ``C`` and the base moves at most the speed limit per
+  axis toward ``E_ff + C`` (the paper's rollout rule); the orientation always follows the RCM.
+
+Before the first step the needle is aligned with the trajectory's initial direction through the entry point
+(the robot points the needle along the planned path before inserting).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import polars as pl
+
+from needlers.dataset.schema import COLUMNS
+from needlers.elm import ELMRegressor
+from needlers.errors import InvalidParameterError
+from needlers.simulation import Simulator
+from needlers.trajectories import Trajectory
+
+__all__ = ["ElmController", "run_insertion", "steps_for"]
+
+_MM = 1e3
+_ALIGN_PROBE_M = 1e-3
+
+
+@dataclass
+class ElmController:
+    """Drives the base with an ELM trained on (effector position, tip error) [mm] -> command [mm]."""
+
+    model: ELMRegressor
+
+    def command_mm(self, effector_mm: np.ndarray[Any, Any], error_mm: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+        """Predicted base displacement (mm) for one step."""
+        return self.model.predict_one(np.concatenate([effector_mm, error_mm]))
+
+
+def steps_for(trajectory: Trajectory, sim: Simulator) -> int:
+    """Control steps of an insertion: until the target reaches the trajectory's end."""
+    return int(np.ceil(trajectory.length_m / (sim.insertion_speed_m_s * sim.dt_s) - 1e-9))
+
+
+def run_insertion(
+    trajectory: Trajectory,
+    *,
+    scene_toml: str | None = None,
+    controller: Literal["inverse"] | ElmController = "inverse",
+    noise_m: float = 0.0,
+    seed: int = 0,
+    on_step: Callable[[int, int], None] | None = None,
+) -> pl.DataFrame:
+    """Runs one insertion and returns its per-step log with the dataset schema (``needlers.dataset.schema``).
+
+    ``on_step(k, total)`` is called after every step (for progress bars). Simulation failures raise
+    :class:`~needlers.errors.SolverError` or :class:`~needlers.errors.DivergenceError` naming the step.
+    """
+    if not (np.isfinite(noise_m) and noise_m >= 0.0):
+        raise InvalidParameterError(f"`noise_m` must be a finite value >= 0 (m), got {noise_m!r}")
+    if controller != "inverse" and not isinstance(controller, ElmController):
+        raise InvalidParameterError(f"`controller` must be 'inverse' or an ElmController, got {controller!r}")
+    sim = Simulator(scene_toml)
+    start = trajectory.point(0.0)
+    sim.align_needle(trajectory.point(_ALIGN_PROBE_M) - start)
+    rng = np.random.default_rng(seed)
+    total = steps_for(trajectory, sim)
+    speed, dt = sim.insertion_speed_m_s, sim.dt_s
+    columns: dict[str, list[Any]] = {c.name: [] for c in COLUMNS}
+    for k in range(total):
+        clean = trajectory.target_at((k + 1) * dt, speed)
+        noise = rng.uniform(-noise_m, noise_m, 3) if noise_m > 0 else np.zeros(3)
+        target = clean + noise
+        effector = sim.base_position_m
+        tip = sim.tip_position_m
+        punctured = sim.punctured
+        error = target - tip
+        if controller == "inverse":
+            _, command = sim.step_inverse(target)
+            displacement = command.displacement_m
+            command_time, status = command.time_s, command.status
+        else:
+            t0 = time.perf_counter()
+            c_mm = controller.command_mm(effector * _MM, error * _MM)
+            command_time = time.perf_counter() - t0
+            report = sim.step_toward(effector + c_mm / _MM)
+            displacement, status = report.base_displacement_m, "elm"
+        row = {
+            "trajectory_id": trajectory.trajectory_id,
+            "trajectory_kind": trajectory.kind,
+            "step": k,
+            "time_s": k * dt,
+            "punctured": punctured,
+            "command_time_s": command_time,
+            "command_status": status,
+        }
+        for prefix, value in (
+            ("effector", effector),
+            ("error", error),
+            ("command", displacement),
+            ("target", clean),
+            ("noise", noise),
+            ("tip", tip),
+        ):
+            for axis, v in zip("xyz", value, strict=True):
+                row[f"{prefix}_{axis}_mm"] = float(v) * _MM
+        for name, value in row.items():
+            columns[name].append(value)
+        if on_step is not None:
+            on_step(k + 1, total)
+    return pl.DataFrame(columns, schema={c.name: c.dtype for c in COLUMNS})

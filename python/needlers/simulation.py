@@ -1,0 +1,192 @@
+"""The insertion simulator: tissue, needle, robot base and their constraints, stepped from Python.
+
+SI units, world frame with ``z`` into the tissue; the entry point (the remote centre of motion) is the origin.
+The physics runs in Rust (``needlers._core.Simulator``); this module checks inputs and returns typed results.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from needlers import _core
+from needlers._arrays import FloatArray, vector3
+from needlers.errors import ConfigError
+
+__all__ = ["Command", "Simulator", "StepReport", "read_scene_file"]
+
+
+@dataclass(frozen=True)
+class Command:
+    """One inverse-controller command.
+
+    ``displacement_m``: base translation for the step (m); ``status``: ``"solved"``, ``"fallback_scaled"`` or
+    ``"fallback_hold"``; ``time_s``: sensitivities plus QP (s); ``tip_jacobian`` (3, 3) and ``entry_jacobian``
+    (2, 3): the linearisation used; ``tip_error_m``: target minus the predicted tip (m).
+    """
+
+    displacement_m: FloatArray
+    status: str
+    time_s: float
+    qp_s: float
+    sensitivity_s: float
+    tip_error_m: FloatArray
+    predicted_tip_m: FloatArray
+    tip_jacobian: FloatArray
+    entry_jacobian: FloatArray
+    entry_gap_m: FloatArray
+    active_rows: int
+
+    @classmethod
+    def _from(cls, d: dict[str, Any]) -> Command:
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one step did: state at its end, active constraints, forces (N), residual (m), stage times (s)."""
+
+    step: int
+    time_s: float
+    tip_position_m: FloatArray
+    tip_direction: FloatArray
+    base_position_m: FloatArray
+    base_rotation_wxyz: FloatArray
+    base_displacement_m: FloatArray
+    punctured: bool
+    punctured_this_step: bool
+    contact_blocks: int
+    cutting_blocks: int
+    shaft_blocks: int
+    coupling_points: int
+    rows: int
+    contact_force_n: float
+    tip_axial_force_n: float
+    tip_lateral_force_n: float
+    shaft_axial_force_n: float
+    shaft_lateral_force_n: float
+    max_bilateral_residual_m: float
+    solver_iterations: int
+    timings: dict[str, float]
+
+    @classmethod
+    def _from(cls, d: dict[str, Any]) -> StepReport:
+        return cls(**d)
+
+
+def read_scene_file(path: str | Path) -> str:
+    """Text of a scene TOML file; a missing or unreadable file is a :class:`ConfigError` naming it."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise ConfigError(f"cannot read scene file {str(path)!r}: {error.strerror or error}") from error
+
+
+class Simulator:
+    """A needle-insertion scene with its inverse controller.
+
+    ``scene_toml`` is a TOML document merged over the built-in default scene (``None``: the default). Unknown
+    keys, wrong types and out-of-range values raise :class:`~needlers.errors.ConfigError` naming the key.
+    """
+
+    def __init__(self, scene_toml: str | None = None) -> None:
+        self._core = _core.Simulator(scene_toml)
+
+    @classmethod
+    def from_file(cls, path: str | Path | None) -> Simulator:
+        """A simulator for the scene file ``path`` (``None``: the default scene)."""
+        return cls(None if path is None else read_scene_file(path))
+
+    @property
+    def scene_toml(self) -> str:
+        """The exact resolved configuration (every key) as TOML."""
+        return self._core.scene_toml
+
+    @property
+    def dt_s(self) -> float:
+        return self._core.dt_s
+
+    @property
+    def step_limit_m(self) -> float:
+        """Largest base translation per step and axis (m)."""
+        return self._core.step_limit_m
+
+    @property
+    def insertion_speed_m_s(self) -> float:
+        return self._core.insertion_speed_m_s
+
+    @property
+    def step_index(self) -> int:
+        return self._core.step_index
+
+    @property
+    def time_s(self) -> float:
+        return self._core.time_s
+
+    @property
+    def punctured(self) -> bool:
+        return self._core.punctured
+
+    @property
+    def coupling_points(self) -> int:
+        return self._core.coupling_points
+
+    @property
+    def tip_position_m(self) -> FloatArray:
+        return self._core.tip_position_m
+
+    @property
+    def tip_direction(self) -> FloatArray:
+        return self._core.tip_direction
+
+    @property
+    def base_position_m(self) -> FloatArray:
+        return self._core.base_position_m
+
+    @property
+    def entry_point_m(self) -> FloatArray | None:
+        """Current tissue position of the entry point (m), ``None`` before puncture."""
+        return self._core.entry_point_m
+
+    def reset(self) -> None:
+        """Back to the initial state (straight needle along ``+z``, tip just above the entry point)."""
+        self._core.reset()
+
+    def align_needle(self, direction: Any) -> None:
+        """Before the first step: place the needle at rest along ``direction`` (into the tissue) through the entry."""
+        self._core.align_needle(vector3("direction", direction))
+
+    def tissue_positions(self) -> FloatArray:
+        """Tissue node positions (N, 3) [m]."""
+        return self._core.tissue_positions()
+
+    def tissue_tets(self) -> np.ndarray[Any, np.dtype[np.int64]]:
+        """Tissue tetrahedra (M, 4) as node indices."""
+        return self._core.tissue_tets()
+
+    def needle_positions(self) -> FloatArray:
+        """Needle node positions (elements + 1, 3) [m], base first, tip last."""
+        return self._core.needle_positions()
+
+    def inverse_command(self, target_m: Any) -> Command:
+        """The inverse controller's command toward ``target_m`` (m) for the next step (does not step)."""
+        return Command._from(self._core.inverse_command(vector3("target_m", target_m)))
+
+    def step_command(self, displacement_m: Any) -> StepReport:
+        """One step with the base translated by ``displacement_m`` (m, within the speed limit per axis)."""
+        return StepReport._from(self._core.step_command(vector3("displacement_m", displacement_m)))
+
+    def step_toward(self, base_target_m: Any) -> StepReport:
+        """One step moving the base straight toward ``base_target_m`` (m), at most the speed limit per axis."""
+        target = np.asarray(vector3("base_target_m", base_target_m))
+        limit = self.step_limit_m
+        displacement = np.clip(target - self.base_position_m, -limit, limit)
+        return self.step_command(displacement)
+
+    def step_inverse(self, target_m: Any) -> tuple[StepReport, Command]:
+        """Inverse command toward ``target_m`` (m) and the step it commands, in one native call."""
+        report, command = self._core.step_inverse(vector3("target_m", target_m))
+        return StepReport._from(report), Command._from(command)
