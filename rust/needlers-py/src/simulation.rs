@@ -53,7 +53,11 @@ impl PySimulator {
         })
     }
 
-    fn command_dict<'py>(&self, py: Python<'py>, c: &InverseCommand) -> PyResult<Bound<'py, PyDict>> {
+    fn command_dict<'py>(
+        &self,
+        py: Python<'py>,
+        c: &InverseCommand,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("displacement_m", array3(py, &c.displacement_m))?;
         d.set_item("status", status_name(c.status))?;
@@ -61,12 +65,19 @@ impl PySimulator {
         d.set_item("qp_s", c.qp_s)?;
         d.set_item("sensitivity_s", c.sensitivities.time_s)?;
         d.set_item("tip_error_m", array3(py, &c.tip_error_m))?;
-        d.set_item("predicted_tip_m", array3(py, &c.sensitivities.predicted_tip_m))?;
+        d.set_item(
+            "predicted_tip_m",
+            array3(py, &c.sensitivities.predicted_tip_m),
+        )?;
         let j = &c.sensitivities.tip_jacobian;
-        let rows: Vec<Vec<f64>> = (0..3).map(|r| (0..3).map(|k| j[(r, k)]).collect()).collect();
+        let rows: Vec<Vec<f64>> = (0..3)
+            .map(|r| (0..3).map(|k| j[(r, k)]).collect())
+            .collect();
         d.set_item("tip_jacobian", PyArray2::from_vec2(py, &rows)?)?;
         let e = &c.sensitivities.entry_jacobian;
-        let rows: Vec<Vec<f64>> = (0..2).map(|r| (0..3).map(|k| e[(r, k)]).collect()).collect();
+        let rows: Vec<Vec<f64>> = (0..2)
+            .map(|r| (0..3).map(|k| e[(r, k)]).collect())
+            .collect();
         d.set_item("entry_jacobian", PyArray2::from_vec2(py, &rows)?)?;
         let g = &c.sensitivities.entry_gap_m;
         d.set_item("entry_gap_m", vec![g.x, g.y].into_pyarray(py))?;
@@ -83,7 +94,10 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     d.set_item("tip_direction", array3(py, &r.tip_direction))?;
     d.set_item("base_position_m", array3(py, &r.base_position_m))?;
     let q = r.base_orientation;
-    d.set_item("base_rotation_wxyz", vec![q.w, q.i, q.j, q.k].into_pyarray(py))?;
+    d.set_item(
+        "base_rotation_wxyz",
+        vec![q.w, q.i, q.j, q.k].into_pyarray(py),
+    )?;
     d.set_item("base_displacement_m", array3(py, &r.base_displacement_m))?;
     d.set_item("punctured", r.punctured)?;
     d.set_item("punctured_this_step", r.punctured_this_step)?;
@@ -228,7 +242,11 @@ impl PySimulator {
 
     /// Inverse command toward `target_m` for the next step (begins the step; it is finished by
     /// the next `step_command`).
-    fn inverse_command<'py>(&mut self, py: Python<'py>, target_m: [f64; 3]) -> PyResult<Bound<'py, PyDict>> {
+    fn inverse_command<'py>(
+        &mut self,
+        py: Python<'py>,
+        target_m: [f64; 3],
+    ) -> PyResult<Bound<'py, PyDict>> {
         let target = vec3(target_m);
         let nominal = self.last_dq;
         let (sim, controller) = (&mut self.sim, &mut self.controller);
@@ -244,12 +262,22 @@ impl PySimulator {
 
     /// One step with the base translated by `displacement_m` (m); finishes a step begun by
     /// `inverse_command`.
-    fn step_command<'py>(&mut self, py: Python<'py>, displacement_m: [f64; 3]) -> PyResult<Bound<'py, PyDict>> {
+    fn step_command<'py>(
+        &mut self,
+        py: Python<'py>,
+        displacement_m: [f64; 3],
+    ) -> PyResult<Bound<'py, PyDict>> {
         let dq = vec3(displacement_m);
         let pending = std::mem::replace(&mut self.pending, false);
         let sim = &mut self.sim;
         let report = py
-            .detach(|| if pending { sim.finish_step(&dq) } else { sim.step(&dq) })
+            .detach(|| {
+                if pending {
+                    sim.finish_step(&dq)
+                } else {
+                    sim.step(&dq)
+                }
+            })
             .py_err()?;
         self.last_dq = dq;
         report_dict(py, &report)

@@ -15,8 +15,8 @@ use nalgebra::DMatrix;
 
 use super::law::Law;
 
-/// Relative diagonal shift used when the free block is singular to round-off.
-const SINGULAR_SHIFT: f64 = 1e-10;
+/// Pivots below this fraction of the largest diagonal entry mark redundant rows.
+const REDUNDANT_PIVOT: f64 = 1e-10;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Side {
@@ -36,6 +36,7 @@ pub(crate) struct ActiveSetWork {
     rhs: Vec<f64>,
     trial: Vec<f64>,
     target: Vec<f64>,
+    dropped: Vec<bool>,
 }
 
 impl ActiveSetWork {
@@ -125,6 +126,7 @@ impl ActiveSetWork {
                 free,
                 &mut self.matrix,
                 &mut self.rhs,
+                &mut self.dropped,
             ) {
                 return None;
             }
@@ -207,6 +209,7 @@ impl ActiveSetWork {
                 free,
                 &mut self.matrix,
                 &mut self.rhs,
+                &mut self.dropped,
             ) {
                 return None;
             }
@@ -263,7 +266,7 @@ impl ActiveSetWork {
 }
 
 /// Solves the free rows of `W x = -delta_free` with the bound rows fixed at their values in `x`,
-/// into `rhs` (free order). A singular block is retried with the relative shift.
+/// into `rhs` (free order); redundant rows are dropped (see [`cholesky_solve`]).
 fn solve_free_block(
     w: &DMatrix<f64>,
     delta_free: &[f64],
@@ -272,44 +275,60 @@ fn solve_free_block(
     free: &[usize],
     matrix: &mut Vec<f64>,
     rhs: &mut Vec<f64>,
+    dropped: &mut Vec<bool>,
 ) -> bool {
     let (m, k) = (delta_free.len(), free.len());
-    for shift in [0.0, SINGULAR_SHIFT] {
-        matrix.clear();
-        matrix.extend((0..k * k).map(|rc| w[(free[rc / k], free[rc % k])]));
-        let max_diag = (0..k).map(|i| matrix[i * k + i]).fold(0.0, f64::max);
-        for i in 0..k {
-            matrix[i * k + i] += shift * max_diag;
-        }
-        rhs.clear();
-        rhs.extend(free.iter().map(|&i| {
-            let mut s = -delta_free[i];
-            for j in 0..m {
-                if side[j] != Side::Free {
-                    s -= w[(i, j)] * x[j];
-                }
+    matrix.clear();
+    matrix.extend((0..k * k).map(|rc| w[(free[rc / k], free[rc % k])]));
+    rhs.clear();
+    rhs.extend(free.iter().map(|&i| {
+        let mut s = -delta_free[i];
+        for j in 0..m {
+            if side[j] != Side::Free {
+                s -= w[(i, j)] * x[j];
             }
-            s
-        }));
-        if cholesky_solve(matrix, rhs, k) {
-            return true;
         }
-    }
-    false
+        s
+    }));
+    cholesky_solve(matrix, rhs, k, dropped)
 }
 
-/// In-place dense Cholesky of the row-major `k x k` matrix `a` and solve of `a x = b` into `b`.
-/// `false` when a pivot is not positive relative to the largest diagonal entry.
-fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
+/// In-place dense Cholesky of the row-major `k x k` matrix `a`, then the solve of `a x = b`
+/// into `b`. A pivot below [`REDUNDANT_PIVOT`] times the largest diagonal entry marks its row as
+/// redundant (a linear combination of earlier rows up to round-off: coupling points closer than
+/// the mesh resolution): the row is dropped and its unknown set to zero, which gives the
+/// solution of the remaining rows instead of forces blown up by round-off. Returns `false` only
+/// for a non-finite or negative matrix.
+pub(crate) fn cholesky_solve(
+    a: &mut [f64],
+    b: &mut [f64],
+    k: usize,
+    dropped: &mut Vec<bool>,
+) -> bool {
     let max_diag = (0..k).map(|i| a[i * k + i]).fold(0.0, f64::max);
-    let floor = 1e-13 * max_diag;
+    if !(max_diag.is_finite() && max_diag > 0.0) {
+        return k == 0;
+    }
+    let floor = REDUNDANT_PIVOT * max_diag;
+    dropped.clear();
+    dropped.resize(k, false);
     for j in 0..k {
         let mut d = a[j * k + j];
         for p in 0..j {
             d -= a[j * k + p] * a[j * k + p];
         }
-        if d <= floor {
+        if !d.is_finite() {
             return false;
+        }
+        if d <= floor {
+            dropped[j] = true;
+            for p in 0..=j {
+                a[j * k + p] = 0.0;
+            }
+            for i in (j + 1)..k {
+                a[i * k + j] = 0.0;
+            }
+            continue;
         }
         let ljj = d.sqrt();
         a[j * k + j] = ljj;
@@ -322,6 +341,10 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
         }
     }
     for i in 0..k {
+        if dropped[i] {
+            b[i] = 0.0;
+            continue;
+        }
         let mut s = b[i];
         for p in 0..i {
             s -= a[i * k + p] * b[p];
@@ -329,6 +352,10 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
         b[i] = s / a[i * k + i];
     }
     for i in (0..k).rev() {
+        if dropped[i] {
+            b[i] = 0.0;
+            continue;
+        }
         let mut s = b[i];
         for p in (i + 1)..k {
             s -= a[p * k + i] * b[p];

@@ -34,6 +34,7 @@ mod report;
 mod settings;
 mod solver;
 
+pub(crate) use active_set::cholesky_solve;
 pub use law::Law;
 pub use report::{SolveMethod, SolveReport};
 pub use settings::SolverSettings;

@@ -240,7 +240,8 @@ impl CommandQp {
         let (p, c) = self.objective(input);
         let gradient = p * command + c;
         let limit = self.weights.step_limit_m;
-        let at_bound = 1e-9 * limit.max(1e-12);
+        // Interior-point solutions stop about 1e-8 of the box width inside an active bound.
+        let at_bound = 1e-6 * limit.max(1e-12);
         (0..3)
             .map(|i| {
                 let (x, g) = (command[i], gradient[i]);

@@ -259,6 +259,26 @@ impl Insertion {
         Ok(())
     }
 
+    /// Total force (N, world) the constraints of the last step applied to the tissue.
+    pub fn constraint_force_on_tissue_n(&self) -> Vector3<f64> {
+        let mut total = Vector3::zeros();
+        let mut r = 0;
+        for b in &self.work.blocks {
+            for k in 0..b.law.rows() {
+                // The needle receives +n lambda, the tissue -n lambda.
+                total -= b.frame[k] * self.work.lambda.get(r + k).copied().unwrap_or(0.0);
+            }
+            r += b.law.rows();
+        }
+        total
+    }
+
+    /// Co-rotational internal forces of the tissue at its current state (N, per node); at the
+    /// fixed nodes they are what the supports must resist.
+    pub fn tissue_internal_forces(&mut self) -> Result<Vec<Vector3<f64>>> {
+        self.tissue.internal_forces(true)
+    }
+
     /// Base orientation for a base at `base_m` under the remote centre of motion.
     pub fn rcm_orientation_for(&self, base_m: &Vector3<f64>) -> Result<UnitQuaternion<f64>> {
         rcm_orientation(base_m, &self.rcm_m)

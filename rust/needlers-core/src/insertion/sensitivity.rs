@@ -23,7 +23,7 @@ use nalgebra::{DMatrix, Matrix2x3, Matrix3, SVector, Vector2, Vector3};
 
 use super::rows::BlockKind;
 use super::scene::Insertion;
-use crate::constraints::Law;
+use crate::constraints::{cholesky_solve, Law};
 use crate::error::{NeedlersError, Result};
 
 /// Base translation step (m) of the central difference of the RCM orientation.
@@ -90,20 +90,23 @@ impl Insertion {
             let d = DMatrix::from_fn(a, 3, |r, c| {
                 dt * w.needle_rows[active[r]].dot_column(&dv[c], nn, 0)
             });
-            // Same relative shift as the constraint solver uses on redundant rows.
-            let shift = 1e-10
-                * (0..a)
-                    .map(|r| w.w[(active[r], active[r])])
-                    .fold(0.0, f64::max);
-            let w_aa = DMatrix::from_fn(a, a, |r, c| {
-                w.w[(active[r], active[c])] + if r == c { shift } else { 0.0 }
-            });
-            let chol = w_aa.cholesky().ok_or_else(|| {
-                NeedlersError::Solver(
-                    "the active constraint compliance is not positive definite".into(),
-                )
-            })?;
-            let y = chol.solve(&d);
+            // Solve W_aa Y = D with the constraint solver's handling of redundant rows.
+            let mut y = DMatrix::zeros(a, 3);
+            let mut dropped = Vec::new();
+            for c in 0..3 {
+                let mut factor: Vec<f64> = (0..a * a)
+                    .map(|rc| w.w[(active[rc / a], active[rc % a])])
+                    .collect();
+                let mut col: Vec<f64> = (0..a).map(|r| d[(r, c)]).collect();
+                if !cholesky_solve(&mut factor, &mut col, a, &mut dropped) {
+                    return Err(NeedlersError::Solver(
+                        "the active constraint compliance is not positive semi-definite".into(),
+                    ));
+                }
+                for r in 0..a {
+                    y[(r, c)] = col[r];
+                }
+            }
             for r in 0..3 {
                 for c in 0..3 {
                     let corr: f64 = (0..a)

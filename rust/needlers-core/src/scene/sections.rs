@@ -39,7 +39,7 @@ pub struct TissueConfig {
     pub density_kg_m3: f64,
     /// Rayleigh mass coefficient (1/s), `>= 0`. Default 0.1.
     pub rayleigh_mass: f64,
-    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.1.
+    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.01.
     pub rayleigh_stiffness: f64,
     /// Faces whose nodes are fixed (at least one). Default `["bottom", "sides"]`.
     pub fixed_faces: Vec<FoamFace>,
@@ -72,7 +72,7 @@ pub struct NeedleConfig {
     pub elements: usize,
     /// Rayleigh mass coefficient (1/s), `>= 0`. Default 0.1.
     pub rayleigh_mass: f64,
-    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.1.
+    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.01.
     pub rayleigh_stiffness: f64,
 }
 
