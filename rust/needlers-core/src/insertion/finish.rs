@@ -210,6 +210,28 @@ impl Insertion {
         Ok(false)
     }
 
+    /// Largest gap (m) of a row held exactly, against the compliance without the series
+    /// regularisation: the solver's residual plus what the series compliance lets through.
+    fn physical_bilateral_residual(&self, solve: &SolveReport) -> f64 {
+        let w = &self.work;
+        let delta = self.solver.delta();
+        if delta.len() != w.lambda.len() {
+            return solve.max_bilateral_residual_m;
+        }
+        let mut worst = 0.0_f64;
+        let mut r = 0;
+        for b in &w.blocks {
+            for k in 0..b.law.rows() {
+                if b.law.is_bilateral_row(k) {
+                    let gap = delta[r + k] - w.series_compliance * w.lambda[r + k];
+                    worst = worst.max(gap.abs());
+                }
+            }
+            r += b.law.rows();
+        }
+        worst
+    }
+
     fn report(
         &self,
         dq_m: &Vector3<f64>,
@@ -238,7 +260,7 @@ impl Insertion {
             tip_lateral_force_n: f.tip_lateral,
             shaft_axial_force_n: f.shaft_axial,
             shaft_lateral_force_n: f.shaft_lateral,
-            max_bilateral_residual_m: solve.max_bilateral_residual_m,
+            max_bilateral_residual_m: self.physical_bilateral_residual(solve),
             solve_method: (!self.work.lambda.is_empty()).then_some(solve.method),
             solver_iterations: solve.iterations,
             timings,

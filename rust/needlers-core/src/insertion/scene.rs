@@ -51,8 +51,10 @@ pub(crate) struct StepWork {
     pub(crate) xn: Vec<f64>,
     /// `A_t^-1 H_t^T`, tissue reduced DOFs x rows, column-major.
     pub(crate) xt: Vec<f64>,
-    /// Compliance (m/N).
+    /// Compliance (m/N), the series compliance included.
     pub(crate) w: DMatrix<f64>,
+    /// Series compliance added to every diagonal entry of `w` (m/N).
+    pub(crate) series_compliance: f64,
     /// Free violations without base motion (m).
     pub(crate) delta_free: Vec<f64>,
     /// Free violations with the nominal base motion of [`Insertion::begin_step_with`] (m).

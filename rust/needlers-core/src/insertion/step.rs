@@ -23,6 +23,9 @@ use crate::constraints::{Law, SolveReport};
 use crate::error::{NeedlersError, Result};
 use crate::needle::centreline_point_of;
 
+/// Series compliance of every constraint row, relative to the largest diagonal entry of `W`.
+const CONSTRAINT_COMPLIANCE: f64 = 1e-6;
+
 /// Tip height above the surface (m) from which the contact row is included before puncture.
 const CONTACT_MARGIN_M: f64 = 0.002;
 
@@ -227,6 +230,16 @@ impl Insertion {
                     + w.tissue_rows[r].dot_column(&w.xt, nt, c);
                 w.w[(r, c)] = h2 * v;
             }
+        }
+        // Constraint compliance (SOFA's constraint "compliance"): coupling points closer than the
+        // mesh resolution make rows nearly dependent (points in one linear tetrahedron on a stiff
+        // needle), and the forces along those near-null directions would be set by round-off.
+        // A series compliance of 1e-6 of the largest diagonal entry bounds them; it leaves a
+        // residual of that compliance times the force (nanometres at the thresholds' forces).
+        let max_diag = (0..m).map(|i| w.w[(i, i)]).fold(0.0, f64::max);
+        w.series_compliance = CONSTRAINT_COMPLIANCE * max_diag;
+        for i in 0..m {
+            w.w[(i, i)] += w.series_compliance;
         }
         // Exact symmetry (the two triangles differ by round-off only).
         for c in 0..m {

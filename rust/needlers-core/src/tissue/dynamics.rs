@@ -126,7 +126,12 @@ impl Tissue {
         check_node_vectors("external_forces_n", f_ext, self.x.len())?;
         self.step.cancel();
         let t0 = Instant::now();
-        compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+        compute_rotations(
+            &self.elements,
+            &self.x,
+            &mut self.rotations,
+            &mut self.rotation_guess,
+        )?;
         let t1 = Instant::now();
         let (r_m, r_k) = (self.rayleigh.mass, self.rayleigh.stiffness);
         let (c_m, c_k, c_v, scale) = match mode {

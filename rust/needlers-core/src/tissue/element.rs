@@ -85,6 +85,16 @@ impl TetElement {
         polar_rotation(&self.deformation_gradient(x))
     }
 
+    /// As [`TetElement::rotation`], warm-started from `guess` (updated to the result); see
+    /// [`super::polar::polar_rotation_near`].
+    pub fn rotation_near(
+        &self,
+        x: &[Vector3<f64>],
+        guess: &mut nalgebra::UnitQuaternion<f64>,
+    ) -> Option<Matrix3<f64>> {
+        super::polar::polar_rotation_near(&self.deformation_gradient(x), guess)
+    }
+
     /// Adds the element's contribution `-R K_e (R^T (x_e + c v_e) - X_e)` (N) to `out` (indexed by
     /// global node).
     ///

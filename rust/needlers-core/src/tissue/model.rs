@@ -29,6 +29,8 @@ pub struct Tissue {
     pub(super) v: Vec<Vector3<f64>>,
     /// Scratch: one rotation per element, the node force buffer and a reduced vector.
     pub(super) rotations: Vec<Matrix3<f64>>,
+    /// The same rotations as unit quaternions: warm starts of the next polar decomposition.
+    pub(super) rotation_guess: Vec<nalgebra::UnitQuaternion<f64>>,
     pub(super) force: Vec<Vector3<f64>>,
     pub(super) rhs: Vec<f64>,
     pub(super) step: StepState,
@@ -103,6 +105,7 @@ impl Tissue {
         let x = mesh.nodes().to_vec();
         Ok(Tissue {
             rotations: vec![Matrix3::identity(); elements.len()],
+            rotation_guess: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
             force: vec![Vector3::zeros(); n],
             rhs: vec![0.0; dofs.dim()],
             step: StepState::new(n, dofs.dim()),
@@ -236,7 +239,12 @@ impl Tissue {
             ));
         }
         if corotational {
-            compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+            compute_rotations(
+                &self.elements,
+                &self.x,
+                &mut self.rotations,
+                &mut self.rotation_guess,
+            )?;
         } else {
             self.rotations.fill(Matrix3::identity());
         }
@@ -258,7 +266,12 @@ impl Tissue {
                 &format!("one entry per node ({})", self.x.len()),
             ));
         }
-        compute_rotations(&self.elements, &self.x, &mut self.rotations)?;
+        compute_rotations(
+            &self.elements,
+            &self.x,
+            &mut self.rotations,
+            &mut self.rotation_guess,
+        )?;
         out.fill(Vector3::zeros());
         for (e, r) in self.elements.iter().zip(&self.rotations) {
             e.add_tangent_product(r, dx, out);
@@ -278,9 +291,15 @@ pub(super) fn compute_rotations(
     elements: &[TetElement],
     x: &[Vector3<f64>],
     out: &mut [Matrix3<f64>],
+    guesses: &mut [nalgebra::UnitQuaternion<f64>],
 ) -> Result<()> {
-    for (i, (e, r)) in elements.iter().zip(out.iter_mut()).enumerate() {
-        *r = e.rotation(x).ok_or_else(|| {
+    for (i, ((e, r), g)) in elements
+        .iter()
+        .zip(out.iter_mut())
+        .zip(guesses.iter_mut())
+        .enumerate()
+    {
+        *r = e.rotation_near(x, g).ok_or_else(|| {
             NeedlersError::Diverged(format!("element {i} has non-finite node positions"))
         })?;
     }

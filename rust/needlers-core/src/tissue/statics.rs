@@ -157,7 +157,12 @@ impl Tissue {
         let roundoff = 64.0 * f64::EPSILON * rest.iter().map(|p| p.amax()).fold(0.0, f64::max);
         for iteration in 1..=max_iter {
             if corotational {
-                compute_rotations(&self.elements, &y, &mut self.rotations)?;
+                compute_rotations(
+                    &self.elements,
+                    &y,
+                    &mut self.rotations,
+                    &mut self.rotation_guess,
+                )?;
             } else {
                 self.rotations.fill(Matrix3::identity());
             }

@@ -1,0 +1,135 @@
+//! Closed-loop insertion benchmark: the inverse controller steers the needle along a straight
+//! trajectory on the default scene and on a finer foam, and every stage of every step is timed.
+//! Prints medians and interquartile ranges per stage (ms) and writes them as JSON when
+//! `NEEDLERS_BENCH_JSON` names a file.
+//!
+//! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
+//! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm).
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use needlers_core::control::InverseController;
+use needlers_core::insertion::{Insertion, StageTimings};
+use needlers_core::scene::SceneConfig;
+use needlers_core::Result;
+
+struct Case {
+    name: &'static str,
+    overrides: &'static str,
+    depth_m: f64,
+}
+
+fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    (at(0.25), at(0.5), at(0.75))
+}
+
+type Stage = (&'static str, fn(&StageTimings) -> f64);
+
+const STAGES: [Stage; 9] = [
+    ("assembly", |t| t.assembly_s),
+    ("factorization", |t| t.factorization_s),
+    ("free_motion", |t| t.free_motion_s),
+    ("compliance", |t| t.compliance_s),
+    ("constraint_solve", |t| t.constraint_solve_s),
+    ("sensitivity", |t| t.sensitivity_s),
+    ("qp", |t| t.qp_s),
+    ("correction", |t| t.correction_s),
+    ("total", |t| t.total_s()),
+];
+
+fn run(case: &Case, json: &mut String) -> Result<()> {
+    let config = SceneConfig::from_toml_with_defaults(case.overrides)?;
+    let nodes = config.tissue.node_count();
+    let mut sim = Insertion::new(config.clone())?;
+    let dofs = sim.tissue().dof_count();
+    let mut controller = InverseController::new(&config)?;
+    let end = Vector3::new(0.0, 0.0, case.depth_m);
+    let v = config.controller.insertion_speed_m_s * sim.dt_s();
+    let steps = (case.depth_m / v).ceil() as usize;
+    let mut timings = Vec::with_capacity(steps);
+    let mut commands = Vec::with_capacity(steps);
+    let mut rows = Vec::with_capacity(steps);
+    let wall = Instant::now();
+    for k in 0..steps {
+        let target = end * (((k + 1) as f64 * v).min(case.depth_m) / case.depth_m);
+        let (report, command) = controller.step(&mut sim, &target)?;
+        timings.push(report.timings);
+        commands.push(command.time_s);
+        rows.push(report.rows as f64);
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    println!(
+        "\n{} ({} nodes, {} tissue DOFs, {} steps to {:.0} mm, wall {:.1} s, up to {} constraint rows)",
+        case.name,
+        nodes,
+        dofs,
+        steps,
+        1e3 * case.depth_m,
+        wall_s,
+        rows.iter().cloned().fold(0.0, f64::max)
+    );
+    println!(
+        "{:<18} {:>10} {:>10} {:>10}",
+        "stage", "median ms", "q25 ms", "q75 ms"
+    );
+    let _ = write!(
+        json,
+        "{{\"case\":\"{}\",\"nodes\":{nodes},\"tissue_dofs\":{dofs},\"steps\":{steps},\"wall_s\":{wall_s:.3},\"stages_ms\":{{",
+        case.name
+    );
+    let mut first = true;
+    let mut stages: Vec<(&str, Vec<f64>)> = STAGES
+        .iter()
+        .map(|(name, f)| (*name, timings.iter().map(|t| 1e3 * f(t)).collect()))
+        .collect();
+    stages.push(("command", commands.iter().map(|c| 1e3 * c).collect()));
+    for (name, values) in stages {
+        let (q25, q50, q75) = quartiles(values);
+        println!("{name:<18} {q50:>10.3} {q25:>10.3} {q75:>10.3}");
+        let _ = write!(
+            json,
+            "{}\"{name}\":{{\"median\":{q50:.4},\"q25\":{q25:.4},\"q75\":{q75:.4}}}",
+            if first { "" } else { "," }
+        );
+        first = false;
+    }
+    json.push_str("}}");
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let depth_m = std::env::var("NEEDLERS_BENCH_DEPTH_MM")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .map_or(0.11, |mm| 1e-3 * mm);
+    let cases = [
+        Case {
+            name: "default scene",
+            overrides: "",
+            depth_m,
+        },
+        Case {
+            name: "fine foam (16 x 16 x 18 cells)",
+            overrides: "[tissue]\ncells = [16, 16, 18]\n",
+            depth_m: depth_m.min(0.04),
+        },
+    ];
+    let mut json = String::from("[");
+    for (i, case) in cases.iter().enumerate() {
+        if i > 0 {
+            json.push(',');
+        }
+        run(case, &mut json)?;
+    }
+    json.push(']');
+    if let Ok(path) = std::env::var("NEEDLERS_BENCH_JSON") {
+        std::fs::write(&path, &json).map_err(|e| {
+            needlers_core::NeedlersError::invalid("NEEDLERS_BENCH_JSON", path, &e.to_string())
+        })?;
+    }
+    Ok(())
+}
