@@ -1,8 +1,8 @@
-"""Closed-loop insertions: a controller steers the simulated needle along a trajectory, one dataset row per step.
+"""Closed-loop insertions: a controller steers the simulated needle along a trajectory, one row per step.
 
-Each step ``k`` the clean target is the trajectory point reached at time ``(k + 1) dt`` at the insertion speed
-(it stays at the end once reached), the noisy target adds ``U(-noise_m, noise_m)`` per axis, and the controller
-turns the effector position and the tip-to-(noisy)-target error into a base command:
+Each step ``k`` the clean target is the trajectory point reached at time ``(k + 1) dt`` at the insertion
+speed (it stays at the end once reached), the noisy target adds ``U(-noise_m, noise_m)`` per axis, and the
+controller turns the effector position and the tip-to-(noisy)-target error into a base command:
 
 - ``"inverse"``: the inverse FE controller (QP on the linearised needle-tissue system, in Rust);
 - an :class:`ElmController`: the ELM predicts the command ``C`` and the base moves at most the speed limit per
@@ -25,7 +25,7 @@ import polars as pl
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
-from needlers.simulation import Simulator
+from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory
 
 __all__ = ["ElmController", "run_insertion", "steps_for"]
@@ -40,7 +40,9 @@ class ElmController:
 
     model: ELMRegressor
 
-    def command_mm(self, effector_mm: np.ndarray[Any, Any], error_mm: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+    def command_mm(
+        self, effector_mm: np.ndarray[Any, Any], error_mm: np.ndarray[Any, Any]
+    ) -> np.ndarray[Any, Any]:
         """Predicted base displacement (mm) for one step."""
         return self.model.predict_one(np.concatenate([effector_mm, error_mm]))
 
@@ -58,11 +60,14 @@ def run_insertion(
     noise_m: float = 0.0,
     seed: int = 0,
     on_step: Callable[[int, int], None] | None = None,
+    on_report: Callable[[Simulator, StepReport, dict[str, Any]], None] | None = None,
 ) -> pl.DataFrame:
     """Runs one insertion and returns its per-step log with the dataset schema (``needlers.dataset.schema``).
 
-    ``on_step(k, total)`` is called after every step (for progress bars). Simulation failures raise
-    :class:`~needlers.errors.SolverError` or :class:`~needlers.errors.DivergenceError` naming the step.
+    ``on_step(k, total)`` is called after every step (for progress bars); ``on_report(sim, report, row)``
+    too, with the simulator, the step's report (forces, timings, state after the step) and the row just
+    logged. Simulation failures raise :class:`~needlers.errors.SolverError` or
+    :class:`~needlers.errors.DivergenceError` naming the step.
     """
     if not (np.isfinite(noise_m) and noise_m >= 0.0):
         raise InvalidParameterError(f"`noise_m` must be a finite value >= 0 (m), got {noise_m!r}")
@@ -84,7 +89,7 @@ def run_insertion(
         punctured = sim.punctured
         error = target - tip
         if controller == "inverse":
-            _, command = sim.step_inverse(target)
+            report, command = sim.step_inverse(target)
             displacement = command.displacement_m
             command_time, status = command.time_s, command.status
         else:
@@ -93,7 +98,7 @@ def run_insertion(
             command_time = time.perf_counter() - t0
             report = sim.step_toward(effector + c_mm / _MM)
             displacement, status = report.base_displacement_m, "elm"
-        row = {
+        row: dict[str, Any] = {
             "trajectory_id": trajectory.trajectory_id,
             "trajectory_kind": trajectory.kind,
             "step": k,
@@ -112,8 +117,10 @@ def run_insertion(
         ):
             for axis, v in zip("xyz", value, strict=True):
                 row[f"{prefix}_{axis}_mm"] = float(v) * _MM
-        for name, value in row.items():
-            columns[name].append(value)
+        for name, entry in row.items():
+            columns[name].append(entry)
+        if on_report is not None:
+            on_report(sim, report, row)
         if on_step is not None:
             on_step(k + 1, total)
     return pl.DataFrame(columns, schema={c.name: c.dtype for c in COLUMNS})
