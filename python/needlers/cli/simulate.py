@@ -1,0 +1,131 @@
+"""``needlers simulate``: one insertion (closed loop along a trajectory, or a scripted open-loop motion)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from needlers.errors import NeedlersError
+from needlers.runs import RunSummary, default_run_folder
+from needlers.runs import simulate as run_simulate
+from needlers.simulation import read_scene_file
+
+
+def _number(value: float | None, digits: int = 1) -> str:
+    return "n/a" if value is None else f"{value:.{digits}f}"
+
+
+def _print_summary(console: Console, summary: RunSummary) -> None:
+    kind = summary.trajectory["kind"] if summary.trajectory else ""
+    title = (
+        f"{summary.controller} controller, {kind} trajectory"
+        if summary.mode == "closed_loop"
+        else f"open loop: {summary.settings.get('open_loop')}"
+    )
+    table = Table(title=title)
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    if summary.mode == "closed_loop":
+        table.add_row("tip RMSE after puncture (um)", _number(summary.tip_rmse_um))
+        table.add_row("final tip error (um)", _number(summary.final_error_um))
+        table.add_row("max tip error after puncture (um)", _number(summary.max_error_um))
+    table.add_row("steps (punctured)", f"{summary.steps} ({summary.punctured_steps})")
+    table.add_row("final tip (mm)", ", ".join(f"{v:.3f}" for v in summary.final_tip_mm))
+    table.add_row("median step time (ms)", _number(summary.median_step_ms, 3))
+    if summary.mode == "closed_loop":
+        table.add_row("median command time (ms)", _number(summary.median_command_ms, 3))
+    else:
+        for name, value in summary.max_forces_n.items():
+            table.add_row(f"max |{name.removesuffix('_n')}| (N)", f"{value:.4f}")
+    table.add_row("wall time (s)", f"{summary.wall_time_s:.1f}")
+    console.print(table)
+    extra = f", {summary.snapshots} snapshots" if summary.snapshots else ""
+    console.print(f"run folder: {summary.out}{extra}", highlight=False)
+
+
+def simulate(
+    controller: Annotated[str, typer.Option(help="'inverse' (FE inverse controller) or 'elm'.")] = "inverse",
+    model: Annotated[
+        Path | None, typer.Option(help="Saved ELM (<path>.npz + <path>.json) for --controller elm.")
+    ] = None,
+    trajectory: Annotated[str, typer.Option(help="'straight' or 'curved' (sine overlay).")] = "straight",
+    end_mm: Annotated[
+        tuple[float, float, float], typer.Option(help="Trajectory end point X Y Z in mm (z into the foam).")
+    ] = (0.0, 0.0, 110.0),
+    amplitude_mm: Annotated[float, typer.Option(help="Sine amplitude of a curved trajectory, mm.")] = 10.0,
+    axis: Annotated[
+        str, typer.Option(help="Lateral axis 'x' or 'y' (curve overlay, open-loop motion).")
+    ] = "x",
+    noise_mm: Annotated[
+        float, typer.Option(help="Half-width of the uniform target noise per axis, mm.")
+    ] = 0.0,
+    seed: Annotated[int, typer.Option(help="Seed of the target noise.")] = 0,
+    scene: Annotated[
+        Path | None, typer.Option(help="Scene TOML merged over the built-in default scene.")
+    ] = None,
+    out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<timestamp>-<run>).")] = None,
+    open_loop: Annotated[
+        str | None,
+        typer.Option(help="Scripted base motion instead of a controller: push, offset, pivot or retract."),
+    ] = None,
+    depth_mm: Annotated[float, typer.Option(help="Open loop: tip depth reached by the push, mm.")] = 30.0,
+    lateral_mm: Annotated[
+        float, typer.Option(help="Open loop: lateral base travel of offset (during) or pivot (after), mm.")
+    ] = 2.0,
+    snapshots: Annotated[
+        int, typer.Option(help="Write ParaView snapshots every N steps into <out>/snapshots (0: none).")
+    ] = 0,
+    overwrite: Annotated[bool, typer.Option(help="Write into a non-empty run folder.")] = False,
+) -> None:
+    """Simulate one needle insertion and write log.parquet, scene.toml, summary.json and tip_path.png."""
+    console = Console()
+    label = f"open-{open_loop}" if open_loop is not None else f"{controller}-{trajectory}"
+    folder = out if out is not None else default_run_folder(label)
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("steps"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    )
+    task = progress.add_task("simulating", total=None)
+
+    def on_step(done: int, total: int) -> None:
+        if not progress.live.is_started:  # shown once stepping starts, so input errors print alone
+            progress.start()
+        progress.update(task, completed=done, total=total)
+
+    try:
+        scene_text = read_scene_file(scene) if scene is not None else None
+        try:
+            summary = run_simulate(
+                folder,
+                controller=controller,
+                model_path=model,
+                trajectory=trajectory,
+                end_mm=end_mm,
+                amplitude_mm=amplitude_mm,
+                axis=axis,
+                noise_mm=noise_mm,
+                seed=seed,
+                scene_toml=scene_text,
+                open_loop=open_loop,
+                depth_mm=depth_mm,
+                lateral_mm=lateral_mm,
+                snapshots=snapshots,
+                overwrite=overwrite,
+                on_step=on_step,
+            )
+        finally:
+            progress.stop()
+    except (NeedlersError, OSError) as error:
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(code=1) from None
+    _print_summary(console, summary)

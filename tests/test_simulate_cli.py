@@ -1,0 +1,190 @@
+"""``needlers simulate``: closed- and open-loop runs on a small scene, snapshots, bad input."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+import pytest
+from typer.testing import CliRunner
+
+from needlers.cli import app
+from needlers.dataset.schema import COLUMN_NAMES
+from needlers.errors import DivergenceError
+from needlers.rollout import steps_for
+from needlers.runs import RUN_FILES
+from needlers.simulation import Simulator
+from needlers.trajectories import straight
+from small_case import SMALL_SCENE, write_scene
+
+runner = CliRunner()
+END_MM = ("2", "1", "15")
+
+
+def simulate(tmp_path: Path, *args: str) -> Any:
+    return runner.invoke(app, ["simulate", "--scene", str(write_scene(tmp_path)), *args])
+
+
+def test_closed_loop_inverse_run_writes_its_folder_and_prints_the_summary(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = simulate(tmp_path, "--end-mm", *END_MM, "--out", str(out))
+    assert result.exit_code == 0, result.output
+    for name in RUN_FILES:
+        assert (out / name).is_file(), name
+    for label in ("tip RMSE after puncture (um)", "final tip error (um)", "median step time (ms)"):
+        assert label in result.output
+    assert "median command time (ms)" in result.output
+
+    log = pl.read_parquet(out / "log.parquet")
+    expected_steps = steps_for(straight((0.002, 0.001, 0.015)), Simulator(SMALL_SCENE))
+    assert log.height == expected_steps
+    assert list(log.columns[: len(COLUMN_NAMES)]) == list(COLUMN_NAMES)
+    for column in ("contact_force_n", "coupling_points", "total_ms", "max_bilateral_residual_m"):
+        assert column in log.columns
+    assert set(log["command_status"].unique()) <= {"solved", "fallback_scaled", "fallback_hold"}
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["mode"] == "closed_loop" and summary["controller"] == "inverse"
+    assert summary["steps"] == expected_steps
+    assert 0 < summary["punctured_steps"] <= expected_steps
+    # The controller steers the tip to the end point: a fraction of a millimetre off at most.
+    assert 0.0 < summary["tip_rmse_um"] < 1000.0
+    assert summary["final_error_um"] < 1000.0
+    assert abs(summary["final_tip_mm"][2] - 15.0) < 1.0
+    assert (out / "scene.toml").read_text() == Simulator(SMALL_SCENE).scene_toml
+
+
+def test_open_loop_push_reaches_the_depth_and_retract_comes_back(tmp_path: Path) -> None:
+    push, retract = tmp_path / "push", tmp_path / "retract"
+    result = simulate(tmp_path, "--open-loop", "push", "--depth-mm", "10", "--out", str(push))
+    assert result.exit_code == 0, result.output
+    log = pl.read_parquet(push / "log.parquet")
+    assert set(log["phase"]) == {"push"}
+    assert log["tip_z_mm"][-1] == pytest.approx(10.0, abs=0.5)
+    assert log["punctured"][-1]
+    assert "max |contact_force| (N)" in result.output
+
+    result = simulate(tmp_path, "--open-loop", "retract", "--depth-mm", "10", "--out", str(retract))
+    assert result.exit_code == 0, result.output
+    log = pl.read_parquet(retract / "log.parquet")
+    assert log["phase"].to_list() == ["push"] * (log.height // 2) + ["retract"] * (log.height // 2)
+    assert log["tip_z_mm"].max() == pytest.approx(10.0, abs=0.5)
+    # The base goes back to where it started, and the needle comes out with it.
+    start_base_z = log["base_z_mm"][0] - log["command_z_mm"][0]
+    assert log["base_z_mm"][-1] == pytest.approx(start_base_z, abs=1e-6)
+    assert log["tip_z_mm"][-1] < 0.5
+
+
+def test_open_loop_offset_moves_the_base_sideways(tmp_path: Path) -> None:
+    out = tmp_path / "offset"
+    result = simulate(
+        tmp_path,
+        "--open-loop",
+        "offset",
+        "--depth-mm",
+        "5",
+        "--lateral-mm",
+        "1",
+        "--axis",
+        "y",
+        "--out",
+        str(out),
+    )
+    assert result.exit_code == 0, result.output
+    log = pl.read_parquet(out / "log.parquet")
+    assert log["base_y_mm"][-1] == pytest.approx(1.0, abs=1e-6)
+    assert np.abs(log["base_x_mm"].to_numpy()).max() < 1e-9
+
+
+def _piece(path: Path) -> tuple[ET.Element, int, int]:
+    piece = ET.parse(path).getroot().find("UnstructuredGrid/Piece")
+    assert piece is not None
+    return piece, int(piece.get("NumberOfPoints", -1)), int(piece.get("NumberOfCells", -1))
+
+
+def _array(piece: ET.Element, name: str) -> np.ndarray[Any, Any]:
+    for element in piece.iter("DataArray"):
+        if element.get("Name") == name:
+            return np.array((element.text or "").split(), dtype=float)
+    raise AssertionError(f"no DataArray {name!r}")
+
+
+def test_snapshots_are_vtu_files_with_the_mesh_and_needle_counts(tmp_path: Path) -> None:
+    out = tmp_path / "snap"
+    result = simulate(
+        tmp_path, "--open-loop", "push", "--depth-mm", "5", "--snapshots", "20", "--out", str(out)
+    )
+    assert result.exit_code == 0, result.output
+    sim = Simulator(SMALL_SCENE)
+    nodes, tets, needle_nodes = sim.tissue_positions().shape[0], sim.tissue_tets().shape[0], 37
+    steps = pl.read_parquet(out / "log.parquet").height
+    expected = sorted({*range(20, steps + 1, 20), steps})
+    tissue_files = sorted((out / "snapshots").glob("tissue_*.vtu"))
+    assert [int(p.stem.split("_")[1]) for p in tissue_files] == expected
+
+    piece, points, cells = _piece(tissue_files[-1])
+    assert (points, cells) == (nodes, tets)
+    assert _array(piece, "connectivity").size == 4 * tets
+    assert set(_array(piece, "types")) == {10.0}
+    displacement = _array(piece, "displacement_m").reshape(-1, 3)
+    assert displacement.shape == (nodes, 3) and np.abs(displacement).max() > 0.0
+
+    piece, points, cells = _piece(out / "snapshots" / f"needle_{steps:06d}.vtu")
+    assert (points, cells) == (needle_nodes, 1)
+    assert set(_array(piece, "types")) == {4.0}
+    tip_z_m = _array(piece, "position_m").reshape(-1, 3)[-1, 2]
+    assert tip_z_m * 1e3 == pytest.approx(pl.read_parquet(out / "log.parquet")["tip_z_mm"][-1], abs=1e-6)
+
+    collection = ET.parse(out / "snapshots" / "snapshots.pvd").getroot()
+    files = [d.get("file") for d in collection.iter("DataSet")]
+    assert len(files) == 2 * len(expected)
+    assert all((out / "snapshots" / str(f)).is_file() for f in files)
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--controller", "pid"], "controller"),
+        (["--controller", "elm"], "model"),
+        (["--controller", "elm", "--model", "missing/model"], "does not exist"),
+        (["--end-mm", "0", "0", "200"], "end_mm"),
+        (["--end-mm", "80", "0", "50"], "end_mm"),
+        (["--end-mm", "0", "0", "0"], "zero-length"),
+        (["--noise-mm", "-0.1"], "noise_mm"),
+        (["--open-loop", "twist"], "open_loop"),
+        (["--open-loop", "push", "--depth-mm", "-3"], "depth_mm"),
+    ],
+)
+def test_bad_input_exits_1_with_a_message_naming_it(tmp_path: Path, args: list[str], named: str) -> None:
+    out = tmp_path / "bad"
+    result = simulate(tmp_path, *args, "--out", str(out))
+    assert result.exit_code == 1
+    assert "error:" in result.output and named in result.output
+    assert "Traceback" not in result.output
+    assert not out.exists()  # nothing is written for input that was refused
+
+
+def test_a_failing_simulation_keeps_the_steps_made_so_far(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    original = Simulator.step_inverse
+    calls = [0]
+
+    def step_then_fail(self: Simulator, target_m: Any) -> Any:
+        calls[0] += 1
+        if calls[0] > 25:
+            raise DivergenceError("simulation diverged: step 25: element 3 inverted")
+        return original(self, target_m)
+
+    monkeypatch.setattr(Simulator, "step_inverse", step_then_fail)
+    out = tmp_path / "failed"
+    result = simulate(tmp_path, "--end-mm", *END_MM, "--out", str(out))
+    assert result.exit_code == 1
+    assert "diverged" in result.output and "log.parquet" in result.output
+    assert pl.read_parquet(out / "log.parquet").height == 25
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["error"].startswith("DivergenceError") and summary["steps_completed"] == 25
