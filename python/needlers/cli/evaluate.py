@@ -1,0 +1,113 @@
+"""``needlers evaluate``: inverse controller vs ELM on the straight and curved sets, beside the paper."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from needlers.errors import NeedlersError
+from needlers.evaluate import EvaluationSummary
+from needlers.evaluate import evaluate as run_evaluate
+from needlers.simulation import read_scene_file
+
+_GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+def progress_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
+    """A rich progress bar over evaluation runs and the ``on_run`` callback that drives it."""
+    progress = Progress(
+        TextColumn("[bold]evaluating"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("runs"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+    )
+    task = progress.add_task("evaluating", total=None)
+
+    def on_run(done: int, total: int) -> None:
+        progress.update(task, completed=done, total=total)
+
+    return progress, on_run
+
+
+def parse_grid(text: str | None, option: str) -> tuple[int, int] | None:
+    """``NXxNY`` as two counts >= 1 (``None`` stays ``None``)."""
+    if text is None:
+        return None
+    match = _GRID.match(text)
+    if match is None or int(match[1]) < 1 or int(match[2]) < 1:
+        raise typer.BadParameter(
+            f"expected NXxNY with counts >= 1 (e.g. 15x7), got {text!r}", param_hint=option
+        )
+    return int(match[1]), int(match[2])
+
+
+def print_results(console: Console, summary: EvaluationSummary) -> None:
+    """The results table as written to results.md, and where the files are."""
+    console.print((summary.out / "results.md").read_text(encoding="utf-8"), highlight=False, markup=False)
+    console.print(
+        f"{summary.simulated} runs simulated, {summary.reused} reused, {len(summary.failures)} failed "
+        f"in {summary.wall_time_s:.1f} s; results in {summary.out}",
+        highlight=False,
+    )
+
+
+def evaluate(
+    model: Annotated[Path, typer.Option(help="Saved ELM (<path>.npz + <path>.json).")],
+    scene: Annotated[
+        Path | None, typer.Option(help="Scene TOML merged over the built-in default scene.")
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    out: Annotated[Path, typer.Option(help="Results folder (runs/ inside it is kept for resuming).")] = Path(
+        "results"
+    ),
+    straight_grid: Annotated[
+        str | None, typer.Option(help="Straight endpoint grid NXxNY (default: the scene's, 15x7).")
+    ] = None,
+    curved_count: Annotated[
+        int | None, typer.Option(help="Curved trajectories, even (default: the scene's, 200).")
+    ] = None,
+    limit: Annotated[
+        int | None, typer.Option(help="Only the first N trajectories of each set (quick runs).")
+    ] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace runs made with another scene or model.")] = False,
+) -> None:
+    """Simulate both controllers on every trajectory and write results.md, results.parquet and plots."""
+    counts = parse_grid(straight_grid, "--straight-grid")
+    console = Console()
+    progress, on_run = progress_bar(console)
+    try:
+        scene_text = read_scene_file(scene) if scene is not None else None
+        with progress:
+            summary = run_evaluate(
+                model,
+                scene_toml=scene_text,
+                workers=workers,
+                out=out,
+                straight_grid=counts,
+                curved_count=curved_count,
+                limit=limit,
+                overwrite=overwrite,
+                on_run=on_run,
+            )
+    except (NeedlersError, OSError) as error:
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(code=1) from None
+    print_results(console, summary)
+    if summary.failures:
+        raise typer.Exit(code=1)

@@ -1,0 +1,501 @@
+"""The paper's evaluation: inverse controller vs ELM on the straight training set and the unseen curved set.
+
+Every (controller, set, trajectory) insertion is one noise-free closed-loop run whose log (dataset
+columns) is stored as ``<out>/runs/<controller>-<set>-<id>.parquet``. Runs are written atomically and
+kept across calls, so an interrupted evaluation resumes; a stored run counts only if it reads back with
+the dataset schema, one row per control step, ends at its trajectory's end point and carries the state
+after its last step (the final tip, which the metrics pair with the last target) in its metadata.
+``<out>/runs/_config.json`` records the resolved scene and the model checksum the runs were made with;
+other settings are refused unless ``overwrite=True``, which deletes the runs they invalidate (all for a new
+scene, the ELM runs for a new model).
+
+Outputs: ``results.parquet`` (one row per run: tip RMSE, final and largest error, median command time),
+``results.md`` (per set and controller mean +/- std, command times, the paper's numbers beside them),
+``rmse_distributions.png`` and ``example_paths.png``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+import pyarrow.parquet as pq
+
+from needlers import __version__
+from needlers.dataset.generate import default_trajectories
+from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_problems
+from needlers.elm import ELMRegressor
+from needlers.errors import DatasetError, InvalidParameterError
+from needlers.metrics import summarise, trajectory_metrics
+from needlers.plots import plot_example_paths, plot_rmse_distributions
+from needlers.rollout import ElmController, run_insertion, steps_for
+from needlers.simulation import Simulator, StepReport
+from needlers.trajectories import Trajectory, curved_set
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = [
+    "CONTROLLERS",
+    "PAPER",
+    "SETS",
+    "EvaluationSummary",
+    "command_time_stats",
+    "curved_counts",
+    "evaluate",
+    "evaluation_sets",
+    "predict_times_s",
+]
+
+SETS: tuple[str, ...] = ("straight", "curved")
+CONTROLLERS: tuple[str, ...] = ("inverse", "elm")
+CONFIG_NAME = "_config.json"
+# The paper's numbers (reference only): mean and std.
+PAPER: dict[str, tuple[float, float]] = {
+    "straight/inverse": (70.0, 1.0),
+    "straight/elm": (91.0, 23.0),
+    "curved/inverse": (818.0, 108.0),
+    "curved/elm": (213.0, 517.0),
+    "command/inverse": (2.69, 0.34),
+    "command/elm": (0.91, 0.67),
+}
+PAPER_TEST_RMSE_MM = 0.164
+_END_TOLERANCE_MM = 1e-6
+_PREDICT_SAMPLES = 20_000
+_FINAL_STATE_KEY = "needlers_final_state"
+
+
+@dataclass(frozen=True)
+class EvaluationSummary:
+    """What :func:`evaluate` produced: per-run metrics, per (set, controller) summary, command times."""
+
+    out: Path
+    metrics: pl.DataFrame
+    summary: pl.DataFrame
+    command_times: pl.DataFrame
+    simulated: int
+    reused: int
+    failures: tuple[tuple[str, str], ...]
+    wall_time_s: float
+
+
+def curved_counts(count: int) -> tuple[int, int]:
+    """The endpoint grid (nx, ny), nx >= ny as square as possible, of a curved set of ``count``
+    trajectories (half with the sine along x, half along y)."""
+    if isinstance(count, bool) or not isinstance(count, int) or count < 2 or count % 2:
+        raise InvalidParameterError(f"`curved_count` must be an even integer >= 2, got {count!r}")
+    half = count // 2
+    ny = max(d for d in range(1, math.isqrt(half) + 1) if half % d == 0)
+    return half // ny, ny
+
+
+def evaluation_sets(
+    scene_text: str,
+    *,
+    straight_grid: tuple[int, int] | None = None,
+    curved_count: int | None = None,
+    limit: int | None = None,
+) -> dict[str, list[Trajectory]]:
+    """The straight training grid and the curved set of the scene's ``[trajectory]`` section.
+
+    ``straight_grid`` (nx, ny) and ``curved_count`` override the scene's counts; ``limit`` keeps the
+    first ``limit`` trajectories (by id) of each set.
+    """
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
+        raise InvalidParameterError(f"`limit` must be an integer >= 1 or None, got {limit!r}")
+    section = tomllib.loads(scene_text)["trajectory"]
+    grid = tuple(section["grid_counts"]) if straight_grid is None else straight_grid
+    straight = default_trajectories(scene_text, counts=(int(grid[0]), int(grid[1])))
+    counts = tuple(section["curved_grid_counts"]) if curved_count is None else curved_counts(curved_count)
+    curves = curved_set(
+        depth_m=section["depth_m"],
+        x_range_m=tuple(section["grid_x_m"]),
+        y_range_m=tuple(section["grid_y_m"]),
+        training_counts=(int(grid[0]), int(grid[1])),
+        counts=(int(counts[0]), int(counts[1])),
+        amplitude_m=section["curve_amplitude_m"],
+    )
+    sets = {"straight": straight, "curved": curves}
+    return {name: items[:limit] if limit is not None else items for name, items in sets.items()}
+
+
+def _run_name(controller: str, set_name: str, trajectory_id: int) -> str:
+    return f"{controller}-{set_name}-{trajectory_id:05d}.parquet"
+
+
+def _model_checksum(npz_path: Path, json_path: Path) -> str:
+    """SHA-256 of the model's description and array contents (not the zip container, which holds times)."""
+    digest = hashlib.sha256(json_path.read_bytes())
+    with np.load(npz_path, allow_pickle=False) as stored:
+        for key in sorted(stored.files):
+            digest.update(key.encode())
+            digest.update(np.ascontiguousarray(stored[key]).tobytes())
+    return digest.hexdigest()
+
+
+@dataclass(frozen=True)
+class _Task:
+    controller: str
+    set_name: str
+    trajectory: dict[str, Any]
+    scene_toml: str
+    model_path: str
+    path: str
+
+
+_MODELS: dict[str, ELMRegressor] = {}
+
+
+def _run_task(task: _Task) -> tuple[_Task, str | None]:
+    """Worker body: one insertion, written atomically; an exception becomes a recorded failure."""
+    try:
+        trajectory = Trajectory.from_dict(task.trajectory)
+        if task.controller == "elm":
+            if task.model_path not in _MODELS:
+                _MODELS[task.model_path] = ELMRegressor.load(task.model_path)
+            controller: Any = ElmController(_MODELS[task.model_path])
+        else:
+            controller = "inverse"
+        state: dict[str, Any] = {}
+
+        def keep_final(sim: Simulator, report: StepReport, row: dict[str, Any]) -> None:
+            state["tip_mm"] = [float(v) * 1e3 for v in report.tip_position_m]
+            state["punctured"] = bool(report.punctured)
+
+        frame = run_insertion(
+            trajectory, scene_toml=task.scene_toml, controller=controller, on_report=keep_final
+        )
+        _write_run(Path(task.path), frame, state)
+    except Exception as error:  # one failing run must not stop the others
+        return task, f"{type(error).__name__}: {error}"
+    return task, None
+
+
+def _write_run(path: Path, frame: pl.DataFrame, final_state: dict[str, Any]) -> None:
+    """The run's rows, with the state after its last step in the file's key-value metadata; written to a
+    temporary file and renamed, so a run file is either complete or absent."""
+    table = frame.to_arrow()
+    table = table.replace_schema_metadata({_FINAL_STATE_KEY: json.dumps(final_state)})
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        pq.write_table(table, temporary)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def _final_state(path: Path) -> dict[str, Any] | None:
+    """The stored state after the last step (``tip_mm``, ``punctured``), ``None`` if absent or malformed."""
+    try:
+        metadata = pq.read_schema(path).metadata or {}
+        state = json.loads(metadata[_FINAL_STATE_KEY.encode()])
+        tip = [float(v) for v in state["tip_mm"]]
+        punctured = bool(state["punctured"])
+    except Exception:  # missing key, unreadable file or bad JSON: the run is redone
+        return None
+    return {"tip_mm": tip, "punctured": punctured} if len(tip) == 3 else None
+
+
+def _valid_run(path: Path, trajectory: Trajectory, steps: int) -> bool:
+    if not path.is_file() or _final_state(path) is None:
+        return False
+    try:
+        frame = pl.read_parquet(path)
+    except Exception:  # unreadable or truncated file: simulate again
+        return False
+    if schema_problems(frame.schema) or frame.height != steps:
+        return False
+    end = np.array(trajectory.end_m) * 1e3
+    last = np.array([frame[f"target_{a}_mm"][-1] for a in "xyz"])
+    return bool(
+        np.all(np.abs(last - end) <= _END_TOLERANCE_MM)
+        and frame["trajectory_id"][0] == trajectory.trajectory_id
+    )
+
+
+def _check_config(runs: Path, config: dict[str, Any], overwrite: bool) -> None:
+    """Refuse (or, with ``overwrite``, clear) runs made with another scene or model."""
+    path = runs / CONFIG_NAME
+    stored: dict[str, Any] = {}
+    if path.is_file():
+        try:
+            stored = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            stored = {}
+    elif any(runs.glob("*.parquet")):
+        stored = {"scene_toml": None, "model_sha256": None}
+    differ = [key for key in ("scene_toml", "model_sha256") if stored and stored.get(key) != config[key]]
+    if differ and not overwrite:
+        names = ", ".join("scene" if k == "scene_toml" else "model" for k in differ)
+        raise DatasetError(
+            f"{str(runs)!r} holds runs made with a different {names}; pass overwrite=True (CLI: --overwrite) "
+            "to replace them or choose another output folder"
+        )
+    if differ:
+        pattern = "*.parquet" if "scene_toml" in differ else "elm-*.parquet"
+        for file in runs.glob(pattern):
+            file.unlink()
+    path.write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
+
+
+def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[tuple[_Task, str | None]]:
+    if workers == 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield _run_task(task)
+        return
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(tasks)), mp_context=multiprocessing.get_context("spawn")
+    )
+    try:
+        futures: list[Future[tuple[_Task, str | None]]] = [pool.submit(_run_task, t) for t in tasks]
+        for future in as_completed(futures):
+            try:
+                yield future.result()
+            except BrokenProcessPool:
+                raise DatasetError(
+                    "a worker process died (killed, out of memory, or unable to start); finished runs are "
+                    "kept, so rerunning resumes"
+                ) from None
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def predict_times_s(
+    model: ELMRegressor, inputs: np.ndarray[Any, Any], repeats: int = 3
+) -> np.ndarray[Any, Any]:
+    """Wall time (s) of each of ``repeats * len(inputs)`` single :meth:`ELMRegressor.predict_one` calls."""
+    rows = [np.ascontiguousarray(row) for row in np.asarray(inputs, dtype=np.float64)]
+    for row in rows[:200]:  # warm caches and NumPy's dispatch before measuring
+        model.predict_one(row)
+    times = np.empty(repeats * len(rows))
+    clock = time.perf_counter_ns
+    i = 0
+    for _ in range(repeats):
+        for row in rows:
+            start = clock()
+            model.predict_one(row)
+            times[i] = clock() - start
+            i += 1
+    return times * 1e-9
+
+
+def command_time_stats(label: str, what: str, seconds: np.ndarray[Any, Any]) -> dict[str, Any]:
+    """Median, quartiles, mean and std (ms) of a sample of command times (s)."""
+    ms = np.asarray(seconds, dtype=np.float64) * 1e3
+    q25, median, q75 = (float(v) for v in np.percentile(ms, [25, 50, 75]))
+    return {
+        "controller": label,
+        "what": what,
+        "samples": int(ms.size),
+        "median_ms": median,
+        "q25_ms": q25,
+        "q75_ms": q75,
+        "iqr_ms": q75 - q25,
+        "mean_ms": float(ms.mean()),
+        "std_ms": float(ms.std()),
+    }
+
+
+def _pm(mean: Any, std: Any, digits: int = 0) -> str:
+    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+        return "n/a"
+    spread = "n/a" if std is None or (isinstance(std, float) and math.isnan(std)) else f"{std:.{digits}f}"
+    return f"{mean:.{digits}f} ± {spread}"
+
+
+def _markdown(
+    summary: pl.DataFrame,
+    times: pl.DataFrame,
+    model: ELMRegressor,
+    model_path: Path,
+    sets: dict[str, list[Trajectory]],
+    counts: tuple[int, int, int],
+    failures: Sequence[tuple[str, str]],
+) -> str:
+    test_rmse = model.metadata.get("test_rmse") or {}
+    overall = test_rmse.get("overall_mm") if isinstance(test_rmse, dict) else None
+    lines = [
+        "# Evaluation: inverse FE controller vs ELM",
+        "",
+        f"needlers {__version__}, {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}. "
+        f"Model `{model_path}`. Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
+        f"(noise-free targets). Runs: {counts[0]} simulated, {counts[1]} reused, {counts[2]} failed.",
+        "",
+        "Tip RMSE: per trajectory, RMSE of the tip-to-target distance over the punctured steps against the "
+        "clean target; final error: the distance at the last step. Values are mean ± std over the "
+        "trajectories of a set. The paper column is for reference (its own setup).",
+        "",
+        "| set | controller | trajectories | tip RMSE (um) | final error (um) | paper tip RMSE (um) |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for row in summary.iter_rows(named=True):
+        paper = PAPER.get(f"{row['set']}/{row['controller']}")
+        lines.append(
+            f"| {row['set']} | {row['controller']} | {row['trajectories']} | "
+            f"{_pm(row['tip_rmse_mean_um'], row['tip_rmse_std_um'])} | "
+            f"{_pm(row['final_error_mean_um'], row['final_error_std_um'])} | "
+            f"{_pm(*paper) if paper else ''} |"
+        )
+    lines += [
+        "",
+        "Command time per control step (ms): median and interquartile range (IQR), mean ± std.",
+        "",
+        "| controller | what | samples | median (ms) | IQR (ms) | mean ± std (ms) | paper (ms) |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for row in times.iter_rows(named=True):
+        paper = PAPER.get(f"command/{row['controller']}")
+        lines.append(
+            f"| {row['controller']} | {row['what']} | {row['samples']} | {row['median_ms']:.4f} | "
+            f"{row['iqr_ms']:.4f} ({row['q25_ms']:.4f}-{row['q75_ms']:.4f}) | "
+            f"{_pm(row['mean_ms'], row['std_ms'], 4)} | {_pm(*paper, 2) if paper else ''} |"
+        )
+    lines += [
+        "",
+        f"ELM test RMSE on the dataset's test split: "
+        f"{'n/a' if overall is None else f'{overall:.3f} mm'} (paper: {PAPER_TEST_RMSE_MM} mm).",
+    ]
+    if failures:
+        lines += ["", "## Failed runs", ""]
+        lines += [f"- `{name}`: {error}" for name, error in failures]
+    return "\n".join(lines) + "\n"
+
+
+def evaluate(
+    model_path: str | Path,
+    *,
+    scene_toml: str | None = None,
+    workers: int = 2,
+    out: str | Path = "results",
+    straight_grid: tuple[int, int] | None = None,
+    curved_count: int | None = None,
+    limit: int | None = None,
+    overwrite: bool = False,
+    on_run: Callable[[int, int], None] | None = None,
+) -> EvaluationSummary:
+    """Run (or resume) the evaluation and write its results into ``out`` (see the module notes).
+
+    ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done).
+    """
+    started = time.perf_counter()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+    model = ELMRegressor.load(model_path)
+    model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
+    npz_path, json_path = ELMRegressor.paths(model_path)
+    sim = Simulator(scene_toml)
+    scene_text = sim.scene_toml
+    sets = evaluation_sets(scene_text, straight_grid=straight_grid, curved_count=curved_count, limit=limit)
+    folder = Path(out)
+    runs = folder / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
+    _check_config(
+        runs, {"scene_toml": scene_text, "model_sha256": _model_checksum(npz_path, json_path)}, overwrite
+    )
+
+    planned: list[tuple[str, str, Trajectory, Path]] = [
+        (controller, set_name, t, runs / _run_name(controller, set_name, t.trajectory_id))
+        for set_name in SETS
+        for t in sets[set_name]
+        for controller in CONTROLLERS
+    ]
+    tasks = [
+        _Task(controller, set_name, t.to_dict(), scene_text, str(model_path), str(path))
+        for controller, set_name, t, path in planned
+        if not _valid_run(path, t, steps_for(t, sim))
+    ]
+    reused = len(planned) - len(tasks)
+    done = reused
+    if on_run is not None:
+        on_run(done, len(planned))
+    failures: list[tuple[str, str]] = []
+    for task, error in _outcomes(tasks, workers):
+        done += 1
+        if error is not None:
+            failures.append((Path(task.path).name, error))
+        if on_run is not None:
+            on_run(done, len(planned))
+
+    failed = {name for name, _ in failures}
+    logs: list[pl.DataFrame] = []
+    finals: list[dict[str, Any]] = []
+    examples: dict[str, dict[str, pl.DataFrame]] = {}
+    for controller, set_name, t, path in planned:
+        state = _final_state(path) if path.name not in failed and path.is_file() else None
+        if state is None:
+            continue
+        log = pl.read_parquet(path).with_columns(
+            pl.lit(controller).alias("controller"), pl.lit(set_name).alias("set")
+        )
+        logs.append(log)
+        tip = dict(zip(("tip_x_mm", "tip_y_mm", "tip_z_mm"), state["tip_mm"], strict=True))
+        finals.append(
+            {"set": set_name, "controller": controller, "trajectory_id": t.trajectory_id, **tip}
+            | {"punctured": state["punctured"]}
+        )
+        if t.trajectory_id == sets[set_name][0].trajectory_id:
+            examples.setdefault(set_name, {})[controller] = log
+    if not logs:
+        raise DatasetError("every evaluation run failed: " + "; ".join(f"{n}: {e}" for n, e in failures))
+    frame = pl.concat(logs, how="vertical")
+    final_tips = pl.DataFrame(finals).with_columns(pl.col("trajectory_id").cast(frame["trajectory_id"].dtype))
+    metrics = trajectory_metrics(frame, keys=("set", "controller", "trajectory_id"), final_tips=final_tips)
+    summary = summarise(metrics, by=("set", "controller"))
+    set_order = {name: i for i, name in enumerate(SETS)}
+    controller_order = {name: i for i, name in enumerate(CONTROLLERS)}
+    summary = summary.sort(
+        pl.col("set").replace_strict(set_order, return_dtype=pl.Int32),
+        pl.col("controller").replace_strict(controller_order, return_dtype=pl.Int32),
+    )
+
+    timing_rows = [
+        command_time_stats(c, what, frame.filter(pl.col("controller") == c)["command_time_s"].to_numpy())
+        for c, what in (("inverse", "sensitivities + QP (native)"), ("elm", "whole command from Python"))
+        if frame.filter(pl.col("controller") == c).height
+    ]
+    elm_inputs = frame.filter(pl.col("controller") == "elm").select(INPUT_COLUMNS).to_numpy()
+    if elm_inputs.shape[0]:
+        pick = np.random.default_rng(0).permutation(elm_inputs.shape[0])[:_PREDICT_SAMPLES]
+        bare = predict_times_s(model, elm_inputs[pick])
+        timing_rows.append(command_time_stats("elm", "predict_one (bare)", bare))
+    times = pl.DataFrame(timing_rows)
+
+    metrics.write_parquet(folder / "results.parquet")
+    text = _markdown(
+        summary,
+        times,
+        model,
+        Path(model_path),
+        sets,
+        (len(tasks) - len(failures), reused, len(failures)),
+        failures,
+    )
+    (folder / "results.md").write_text(text, encoding="utf-8")
+    plot_rmse_distributions(metrics, folder / "rmse_distributions.png")
+    plot_example_paths(examples, folder / "example_paths.png")
+    return EvaluationSummary(
+        out=folder,
+        metrics=metrics,
+        summary=summary,
+        command_times=times,
+        simulated=len(tasks) - len(failures),
+        reused=reused,
+        failures=tuple(failures),
+        wall_time_s=time.perf_counter() - started,
+    )
