@@ -8,8 +8,11 @@ import typer
 
 from needlers import __version__
 from needlers.cli.dataset import app as dataset_app
+from needlers.cli.evaluate import evaluate
 from needlers.cli.generate import generate
 from needlers.cli.press import press
+from needlers.cli.reproduce import reproduce
+from needlers.cli.simulate import simulate
 from needlers.cli.train import train
 
 app = typer.Typer(
@@ -19,10 +22,13 @@ app = typer.Typer(
     pretty_exceptions_show_locals=False,
     add_completion=False,
 )
+app.command(name="simulate")(simulate)
 app.command(name="press")(press)
 app.command(name="generate")(generate)
 app.add_typer(dataset_app, name="dataset")
 app.command(name="train")(train)
+app.command(name="evaluate")(evaluate)
+app.command(name="reproduce")(reproduce)
 
 
 def _show_version(value: bool) -> None:

@@ -1,0 +1,70 @@
+"""``needlers reproduce``: dataset, ELM training and evaluation in one resumable command."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from needlers.cli.evaluate import print_results, progress_bar
+from needlers.errors import NeedlersError
+from needlers.pipeline import reproduce as run_reproduce
+from needlers.training import PAPER_TEST_RMSE_MM
+
+
+def reproduce(
+    out: Annotated[Path, typer.Option(help="Results folder (model, runs, tables and plots).")] = Path(
+        "results"
+    ),
+    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    quick: Annotated[
+        bool, typer.Option(help="Coarse mesh, 3x2 shallow trajectories and 4 curves: a smoke test.")
+    ] = False,
+    dataset: Annotated[
+        Path | None,
+        typer.Option(
+            help="Dataset folder (default datasets/straight, or datasets/straight-quick with --quick)."
+        ),
+    ] = None,
+    overwrite: Annotated[
+        bool, typer.Option(help="Regenerate a dataset folder made with another configuration.")
+    ] = False,
+) -> None:
+    """Generate the training dataset, train the ELM and evaluate it against the inverse controller.
+
+    Each stage keeps what a previous call finished (dataset shards, the model, evaluation runs).
+    """
+    console = Console()
+    progress, on_run = progress_bar(console)
+
+    def on_stage(message: str) -> None:
+        console.print(f"[bold]{message}[/bold]", highlight=False)
+        if message.startswith("stage 3/3"):  # after the dataset generation's own progress bar
+            progress.start()
+
+    try:
+        summary = run_reproduce(
+            out,
+            workers=workers,
+            quick=quick,
+            dataset=dataset,
+            overwrite=overwrite,
+            on_stage=on_stage,
+            on_run=on_run,
+        )
+    except (NeedlersError, OSError) as error:
+        progress.stop()
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(code=1) from None
+    progress.stop()
+    rmse = "n/a" if summary.test_rmse_mm is None else f"{summary.test_rmse_mm:.3f} mm"
+    console.print(
+        f"model {summary.model_path} ({'trained' if summary.trained else 'kept'}), test RMSE {rmse} "
+        f"(paper {PAPER_TEST_RMSE_MM} mm); total {summary.wall_time_s:.1f} s",
+        highlight=False,
+    )
+    print_results(console, summary.evaluation)
+    if summary.evaluation.failures:
+        raise typer.Exit(code=1)

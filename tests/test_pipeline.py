@@ -1,0 +1,66 @@
+"""End to end on a small scene: simulated dataset -> trained ELM -> closed-loop ELM insertion; and the
+``needlers reproduce --quick`` pipeline with its resumable stages."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+from typer.testing import CliRunner
+
+from needlers.cli import app
+from needlers.dataset import read_dataset
+from needlers.elm import ELMRegressor
+from needlers.metrics import trajectory_metrics
+from needlers.rollout import ElmController, run_insertion, steps_for
+from needlers.simulation import Simulator
+from needlers.trajectories import straight
+from small_case import SMALL_SCENE, train_tiny_model
+
+runner = CliRunner()
+
+
+def test_a_trained_elm_steers_a_closed_loop_insertion(tmp_path: Path) -> None:
+    model_path = train_tiny_model(tmp_path)
+    rows = read_dataset(tmp_path / "tiny-dataset")
+    assert set(rows["trajectory_id"]) == {0, 1} and set(rows["command_status"]) != {"elm"}
+    model = ELMRegressor.load(model_path)
+    assert model.metadata["test_rmse"]["overall_mm"] < 0.2  # commands are at most 0.2 mm per axis
+
+    trajectory = straight((0.001, 0.0005, 0.010))
+    log = run_insertion(trajectory, scene_toml=SMALL_SCENE, controller=ElmController(model))
+    assert log.height == steps_for(trajectory, Simulator(SMALL_SCENE))
+    assert set(log["command_status"]) == {"elm"}
+    assert log["punctured"][-1]
+    # The commands respect the robot speed limit (0.2 mm per step and axis) ...
+    commands = log.select("command_x_mm", "command_y_mm", "command_z_mm").to_numpy()
+    assert np.abs(commands).max() <= 0.2 + 1e-9
+    # ... and the learnt controller drives the tip down to the end point's depth, close to the path.
+    assert log["tip_z_mm"][-1] > 8.0
+    assert trajectory_metrics(log)["tip_rmse_um"][0] < 1000.0
+
+
+def test_reproduce_quick_runs_the_three_stages_and_resumes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    args = ["reproduce", "--quick", "--out", "results", "--workers", "1"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "datasets" / "straight-quick" / "_manifest.json").is_file()
+    assert ELMRegressor.paths(tmp_path / "results" / "model")[0].is_file()
+    metrics = pl.read_parquet(tmp_path / "results" / "results.parquet")
+    assert metrics.height == 2 * (6 + 4)  # both controllers on 3 x 2 straight and 4 curved trajectories
+    assert "(trained)" in result.output and "20 simulated" in result.output
+
+    manifest = (tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text()
+    again = runner.invoke(app, args)
+    assert again.exit_code == 0, again.output
+    assert "(kept)" in again.output and "0 runs simulated, 20 reused" in again.output
+    assert (
+        json.loads(manifest)["shards"]
+        == json.loads((tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text())["shards"]
+    )
