@@ -40,6 +40,10 @@ def test_the_default_sets_are_the_paper_sizes() -> None:
     assert not training_ends & {t.end_m for t in sets["curved"]}  # curved endpoints are unseen
     limited = evaluation_sets(Simulator().scene_toml, straight_grid=(3, 2), curved_count=8, limit=5)
     assert (len(limited["straight"]), len(limited["curved"])) == (5, 5)
+    # A coarser straight grid leaves the curves on the scene's pitch, near the axis.
+    coarse = evaluation_sets(Simulator().scene_toml, straight_grid=(5, 3))["curved"]
+    assert [t.end_m for t in coarse] == [t.end_m for t in sets["curved"]]
+    assert max(abs(t.end_m[0]) for t in coarse) == pytest.approx(0.0135)
 
 
 def test_evaluate_writes_results_and_resumes(model_path: Path, tmp_path: Path) -> None:

@@ -114,8 +114,9 @@ def evaluation_sets(
 ) -> dict[str, list[Trajectory]]:
     """The straight training grid and the curved set of the scene's ``[trajectory]`` section.
 
-    ``straight_grid`` (nx, ny) and ``curved_count`` override the scene's counts; ``limit`` keeps the
-    first ``limit`` trajectories (by id) of each set.
+    ``straight_grid`` (nx, ny) and ``curved_count`` override the scene's counts; the curved endpoints
+    always sit half a pitch off the scene's own training grid (a coarser ``straight_grid`` would spread
+    them towards the foam's walls). ``limit`` keeps the first ``limit`` trajectories (by id) of each set.
     """
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise InvalidParameterError(f"`limit` must be an integer >= 1 or None, got {limit!r}")
@@ -127,7 +128,7 @@ def evaluation_sets(
         depth_m=section["depth_m"],
         x_range_m=tuple(section["grid_x_m"]),
         y_range_m=tuple(section["grid_y_m"]),
-        training_counts=(int(grid[0]), int(grid[1])),
+        training_counts=(int(section["grid_counts"][0]), int(section["grid_counts"][1])),
         counts=(int(counts[0]), int(counts[1])),
         amplitude_m=section["curve_amplitude_m"],
     )

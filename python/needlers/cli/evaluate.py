@@ -77,7 +77,10 @@ def evaluate(
         "results"
     ),
     straight_grid: Annotated[
-        str | None, typer.Option(help="Straight endpoint grid NXxNY (default: the scene's, 15x7).")
+        str | None,
+        typer.Option(
+            help="Straight endpoint grid NXxNY (default: the scene's, 15x7); curves keep the scene's pitch."
+        ),
     ] = None,
     curved_count: Annotated[
         int | None, typer.Option(help="Curved trajectories, even (default: the scene's, 200).")
