@@ -156,7 +156,8 @@ class Simulator:
         self._core.reset()
 
     def align_needle(self, direction: Any) -> None:
-        """Before the first step: place the needle at rest along ``direction`` (into the tissue) through the entry."""
+        """Before the first step: place the needle at rest along ``direction`` (into the tissue) through
+        the entry point."""
         self._core.align_needle(vector3("direction", direction))
 
     def tissue_positions(self) -> FloatArray:
@@ -180,7 +181,8 @@ class Simulator:
         return StepReport._from(self._core.step_command(vector3("displacement_m", displacement_m)))
 
     def step_toward(self, base_target_m: Any) -> StepReport:
-        """One step moving the base straight toward ``base_target_m`` (m), at most the speed limit per axis."""
+        """One step moving the base straight toward ``base_target_m`` (m), at most the speed limit per
+        axis."""
         target = np.asarray(vector3("base_target_m", base_target_m))
         limit = self.step_limit_m
         displacement = np.clip(target - self.base_position_m, -limit, limit)
