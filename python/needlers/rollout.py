@@ -8,8 +8,9 @@ controller turns the effector position and the tip-to-(noisy)-target error into 
 - an :class:`ElmController`: the ELM predicts the command ``C`` and the base moves at most the speed limit per
   axis toward ``E_ff + C`` (the paper's rollout rule); the orientation always follows the RCM.
 
-Before the first step the needle is aligned with the trajectory's initial direction through the entry point
-(the robot points the needle along the planned path before inserting).
+Before the first step the needle is aligned with the trajectory's chord (entry point to endpoint): the robot
+points the needle at the goal before inserting. For a straight trajectory that is its direction; a curved one
+must then be followed by steering.
 """
 
 from __future__ import annotations
@@ -31,7 +32,6 @@ from needlers.trajectories import Trajectory
 __all__ = ["ElmController", "run_insertion", "steps_for"]
 
 _MM = 1e3
-_ALIGN_PROBE_M = 1e-3
 
 
 @dataclass
@@ -75,7 +75,7 @@ def run_insertion(
         raise InvalidParameterError(f"`controller` must be 'inverse' or an ElmController, got {controller!r}")
     sim = Simulator(scene_toml)
     start = trajectory.point(0.0)
-    sim.align_needle(trajectory.point(_ALIGN_PROBE_M) - start)
+    sim.align_needle(trajectory.point(trajectory.length_m) - start)
     rng = np.random.default_rng(seed)
     total = steps_for(trajectory, sim)
     speed, dt = sim.insertion_speed_m_s, sim.dt_s
