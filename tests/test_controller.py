@@ -1,0 +1,47 @@
+"""The inverse controller on the default scene: a full 110 mm straight insertion along the axis, and its
+invariants at every step (speed limit, remote centre of motion), plus command inputs it must refuse."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from needlers.errors import InvalidParameterError
+from needlers.metrics import trajectory_metrics
+from needlers.rollout import run_insertion
+from needlers.simulation import Simulator
+from needlers.trajectories import straight
+
+
+def test_straight_insertion_to_110_mm_is_followed_within_100_um() -> None:
+    log = run_insertion(straight(end_m=(0.0, 0.0, 0.11)))
+    metrics = trajectory_metrics(log)
+    rmse_um = float(metrics["tip_rmse_um"][0])
+    assert rmse_um <= 100.0, f"tip RMSE {rmse_um:.1f} um"
+    limit_mm = 0.02 * 0.01 * 1e3
+    commands = log.select("command_x_mm", "command_y_mm", "command_z_mm").to_numpy()
+    assert np.abs(commands).max() <= limit_mm + 1e-9
+
+
+def test_base_axis_passes_through_the_rcm_every_step() -> None:
+    sim = Simulator("[tissue]\ncells = [4, 4, 6]\n")
+    worst = 0.0
+    for k in range(120):
+        target = np.array([0.0005, -0.0003, 1.16e-4 * (k + 1)])
+        report, command = sim.step_inverse(target)
+        w, x, y, z = report.base_rotation_wxyz
+        # Rotated +z axis of the base.
+        axis = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+        to_rcm = -report.base_position_m
+        worst = max(worst, float(np.linalg.norm(to_rcm - axis * axis.dot(to_rcm))))
+        assert np.abs(command.displacement_m).max() <= sim.step_limit_m + 1e-12
+        assert command.status == "solved"
+    assert worst < 1e-6
+
+
+@pytest.mark.parametrize("value", [[0.0, 0.0, 1e-3], [np.nan, 0.0, 0.0]])
+def test_commands_beyond_the_speed_limit_or_not_finite_are_refused(value: list[float]) -> None:
+    sim = Simulator("[tissue]\ncells = [4, 4, 6]\n")
+    with pytest.raises(InvalidParameterError, match="displacement"):
+        sim.step_command(value)
+    assert sim.step_index == 0
