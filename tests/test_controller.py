@@ -1,5 +1,6 @@
-"""The inverse controller on the default scene: a full 110 mm straight insertion along the axis, and its
-invariants at every step (speed limit, remote centre of motion), plus command inputs it must refuse."""
+"""The inverse controller on the default scene: full 110 mm straight insertions to the centre and a corner of
+the training grid, its invariants at every step (speed limit, remote centre of motion), and command inputs it
+must refuse."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ from needlers.simulation import Simulator
 from needlers.trajectories import straight
 
 
-def test_straight_insertion_to_110_mm_is_followed_within_100_um() -> None:
-    log = run_insertion(straight(end_m=(0.0, 0.0, 0.11)))
+@pytest.mark.parametrize("end_mm", [(0.0, 0.0, 110.0), (21.0, 9.0, 110.0)], ids=["centre", "corner"])
+def test_straight_insertion_to_110_mm_is_followed_within_100_um(end_mm: tuple[float, float, float]) -> None:
+    # One corner stands for all four: the mesh is mirror-symmetric about x = 0 and y = 0.
+    log = run_insertion(straight(end_m=tuple(c * 1e-3 for c in end_mm)))
     metrics = trajectory_metrics(log)
     rmse_um = float(metrics["tip_rmse_um"][0])
     assert rmse_um <= 100.0, f"tip RMSE {rmse_um:.1f} um"

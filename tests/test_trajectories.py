@@ -33,6 +33,21 @@ def test_target_stays_at_the_end_after_the_duration() -> None:
     np.testing.assert_allclose(t.point(-1.0), [0.0, 0.0, 0.01], atol=1e-15)
 
 
+def test_point_beyond_continues_along_the_final_tangent() -> None:
+    line = straight(end_m=(0.0, 0.0, 0.05))
+    np.testing.assert_allclose(line.point_beyond(0.02), line.point(0.02), atol=1e-15)
+    np.testing.assert_allclose(line.point_beyond(0.07), [0.0, 0.0, 0.07], atol=1e-12)
+    wave = curved(end_m=(0.0, 0.0, 0.1), amplitude_m=0.01, axis="x")
+    # d/du of A sin(pi u / S) at u = S is -A pi / S: the extension heads back across the line.
+    beyond = wave.point_beyond(wave.length_m + 0.01)
+    slope = -0.01 * math.pi / 0.1
+    np.testing.assert_allclose(
+        beyond, np.array([slope, 0.0, 1.0]) * 0.01 / math.hypot(slope, 1.0) + [0, 0, 0.1], atol=1e-8
+    )
+    with pytest.raises(InvalidParameterError, match="s_m"):
+        line.point_beyond(float("nan"))
+
+
 @pytest.mark.parametrize("axis", ["x", "y"])
 def test_curved_starts_and_ends_on_the_line_with_the_amplitude_at_mid_path(axis: str) -> None:
     end = np.array([0.012, -0.006, 0.11])

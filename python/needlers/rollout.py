@@ -78,7 +78,7 @@ def run_insertion(
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
     rng = np.random.default_rng(seed)
     total = steps_for(trajectory, sim)
-    speed, dt = sim.insertion_speed_m_s, sim.dt_s
+    speed, dt, lookahead = sim.insertion_speed_m_s, sim.dt_s, sim.lookahead_m
     columns: dict[str, list[Any]] = {c.name: [] for c in COLUMNS}
     for k in range(total):
         clean = trajectory.target_at((k + 1) * dt, speed)
@@ -89,7 +89,10 @@ def run_insertion(
         punctured = sim.punctured
         error = target - tip
         if controller == "inverse":
-            report, command = sim.step_inverse(target)
+            # The look-ahead target carries the same noise sample: the whole target is shifted.
+            travelled = min((k + 1) * dt * speed, trajectory.length_m)
+            ahead = trajectory.point_beyond(travelled + lookahead) + noise
+            report, command = sim.step_inverse(target, ahead)
             displacement = command.displacement_m
             command_time, status = command.time_s, command.status
         else:

@@ -172,9 +172,18 @@ class Simulator:
         """Needle node positions (elements + 1, 3) [m], base first, tip last."""
         return self._core.needle_positions()
 
-    def inverse_command(self, target_m: Any) -> Command:
-        """The inverse controller's command toward ``target_m`` (m) for the next step (does not step)."""
-        return Command._from(self._core.inverse_command(vector3("target_m", target_m)))
+    @property
+    def lookahead_m(self) -> float:
+        """Look-ahead distance of the inverse controller [m] (``[controller] lookahead_m``; 0: off)."""
+        return self._core.lookahead_m
+
+    def inverse_command(self, target_m: Any, ahead_m: Any = None) -> Command:
+        """The inverse controller's command toward ``target_m`` (m) for the next step (does not step).
+
+        ``ahead_m`` (m), the trajectory's point :attr:`lookahead_m` further along, enables the look-ahead
+        term; without it the command uses the tip error alone."""
+        ahead = None if ahead_m is None else vector3("ahead_m", ahead_m)
+        return Command._from(self._core.inverse_command(vector3("target_m", target_m), ahead))
 
     def step_command(self, displacement_m: Any) -> StepReport:
         """One step with the base translated by ``displacement_m`` (m, within the speed limit per axis)."""
@@ -188,7 +197,9 @@ class Simulator:
         displacement = np.clip(target - self.base_position_m, -limit, limit)
         return self.step_command(displacement)
 
-    def step_inverse(self, target_m: Any) -> tuple[StepReport, Command]:
-        """Inverse command toward ``target_m`` (m) and the step it commands, in one native call."""
-        report, command = self._core.step_inverse(vector3("target_m", target_m))
+    def step_inverse(self, target_m: Any, ahead_m: Any = None) -> tuple[StepReport, Command]:
+        """Inverse command toward ``target_m`` (m) and the step it commands, in one native call
+        (``ahead_m`` as for :meth:`inverse_command`)."""
+        ahead = None if ahead_m is None else vector3("ahead_m", ahead_m)
+        report, command = self._core.step_inverse(vector3("target_m", target_m), ahead)
         return StepReport._from(report), Command._from(command)

@@ -185,6 +185,19 @@ class Trajectory:
         point: FloatArray = self.points(_finite("s_m", s_m))[0]
         return point
 
+    def point_beyond(self, s_m: float) -> FloatArray:
+        """The point (3,) [m] at arc length ``s_m``; past the end, straight on along the final tangent
+        (the look-ahead target of the inverse controller near the end of an insertion)."""
+        s = _finite("s_m", s_m)
+        length = self.length_m
+        if s <= length:
+            return self.point(s)
+        end = self.point(length)
+        step = min(1e-6, 0.5 * length)
+        tangent = end - self.point(length - step)
+        extended: FloatArray = end + (s - length) * tangent / np.linalg.norm(tangent)
+        return extended
+
     def target_at(self, time_s: float, speed_m_s: float) -> FloatArray:
         """Target (3,) [m] at ``time_s`` >= 0 when advancing at ``speed_m_s`` > 0; stays at the end."""
         time = _finite("time_s", time_s)

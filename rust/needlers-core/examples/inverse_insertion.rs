@@ -2,6 +2,9 @@
 //! prints the tip error along the way and the RMSE.
 //!
 //! Run: `cargo run --release -p needlers-core --example inverse_insertion -- [x_mm y_mm z_mm]`.
+//! `CURVE_MM=a` adds a sine overlay of amplitude `a` mm along x (the evaluation's curved
+//! trajectories); `ALIGN=1` aligns the needle with the chord first; `SCENE=file.toml`
+//! overrides the default scene.
 
 use nalgebra::Vector3;
 use needlers_core::control::InverseController;
@@ -28,13 +31,34 @@ fn main() -> needlers_core::Result<()> {
     if std::env::var("ALIGN").is_ok() {
         sim.align_needle(&end)?;
     }
+    let amplitude_m: f64 = std::env::var("CURVE_MM")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0)
+        * 1e-3;
+    let length = end.norm();
+    let path = |s: f64| -> Vector3<f64> {
+        let at = |s: f64| {
+            end * (s / length)
+                + Vector3::x() * amplitude_m * (std::f64::consts::PI * s / length).sin()
+        };
+        if s <= length {
+            at(s)
+        } else {
+            // Past the end: straight on along the final tangent.
+            let tangent = (at(length) - at(length - 1e-6)).normalize();
+            at(length) + tangent * (s - length)
+        }
+    };
+    let lookahead = controller.lookahead_m();
     let steps = (end.norm() / (speed * sim.dt_s())).ceil() as usize;
     let (mut sum2, mut n) = (0.0, 0usize);
     let mut times = Vec::new();
     for k in 0..steps {
         let s = ((k + 1) as f64 * speed * sim.dt_s()).min(end.norm());
-        let target = end * (s / end.norm());
-        let (r, c) = controller.step(&mut sim, &target)?;
+        let target = path(s);
+        let ahead = path(s + lookahead);
+        let (r, c) = controller.step_along(&mut sim, &target, Some(&ahead))?;
         times.push(c.time_s);
         let err = (r.tip_position_m - target).norm();
         if r.punctured {
@@ -43,12 +67,15 @@ fn main() -> needlers_core::Result<()> {
         }
         if k % 50 == 0 {
             println!(
-                "step {:4} tip ({:7.3}, {:7.3}, {:7.3}) mm err {:7.1} um cmd ({:6.3},{:6.3},{:6.3}) mm {:?} gap {:.2e} cmd {:.2} ms step {:.2} ms",
+                "step {:4} tip ({:7.3}, {:7.3}, {:7.3}) mm err {:7.1} um ({:+6.1},{:+6.1},{:+6.1}) cmd ({:6.3},{:6.3},{:6.3}) mm {:?} gap {:.2e} cmd {:.2} ms step {:.2} ms",
                 k,
                 1e3 * r.tip_position_m.x,
                 1e3 * r.tip_position_m.y,
                 1e3 * r.tip_position_m.z,
                 1e6 * err,
+                1e6 * (target - r.tip_position_m).x,
+                1e6 * (target - r.tip_position_m).y,
+                1e6 * (target - r.tip_position_m).z,
                 1e3 * c.displacement_m.x,
                 1e3 * c.displacement_m.y,
                 1e3 * c.displacement_m.z,

@@ -10,6 +10,7 @@ fn weights() -> QpWeights {
     QpWeights {
         entry_weight: 0.5,
         regularisation: 1e-3,
+        lookahead_weight: 2.0,
         step_limit_m: LIMIT_M,
     }
 }
@@ -20,6 +21,8 @@ fn input(error_m: Vector3<f64>) -> QpInput {
         tip_error_m: error_m,
         entry_jacobian: Matrix2x3::new(0.2, 0.0, 0.01, 0.0, 0.25, -0.01),
         entry_gap_m: Vector2::new(1e-5, -2e-5),
+        lookahead_jacobian: Matrix3::new(-0.1, 0.0, 0.01, 0.0, -0.12, 0.0, 0.0, 0.02, 1.0),
+        lookahead_error_m: Vector3::new(-2e-6, 1e-6, 3e-6),
     }
 }
 
@@ -58,10 +61,11 @@ fn large_errors_saturate_at_the_speed_limit_and_satisfy_kkt() {
 }
 
 #[test]
-fn zero_error_and_gap_give_zero_command() {
+fn zero_errors_and_gap_give_zero_command() {
     let mut qp = CommandQp::new(weights()).unwrap();
     let mut data = input(Vector3::zeros());
     data.entry_gap_m = Vector2::zeros();
+    data.lookahead_error_m = Vector3::zeros();
     let outcome = qp.solve(&data);
     assert!(outcome.command_m.norm() < 1e-10, "{:?}", outcome.command_m);
 }
@@ -92,6 +96,13 @@ fn bad_weights_name_the_key() {
                 ..weights()
             },
             "controller.regularisation",
+        ),
+        (
+            QpWeights {
+                lookahead_weight: -0.5,
+                ..weights()
+            },
+            "controller.lookahead_weight",
         ),
         (
             QpWeights {

@@ -5,7 +5,7 @@ mod insertion_support;
 
 use insertion_support::{small_config, small_scene};
 use nalgebra::{Matrix3, Vector3};
-use needlers_core::control::{InverseController, QpInput};
+use needlers_core::control::InverseController;
 use needlers_core::insertion::Insertion;
 
 fn replay(commands: &[Vector3<f64>]) -> Insertion {
@@ -33,15 +33,19 @@ fn sensitivities_match_finite_differences_of_full_steps() {
     let eps = 2e-6;
     let mut tip_fd = Matrix3::zeros();
     let mut entry_fd = [Vector3::zeros(); 3];
+    let mut direction_fd = Matrix3::zeros();
     for i in 0..3 {
         let mut tips = [Vector3::zeros(); 2];
         let mut entries = [Vector3::zeros(); 2];
+        let mut directions = [Vector3::zeros(); 2];
         for (j, sign) in [1.0, -1.0].into_iter().enumerate() {
             let mut sim = replay(&commands);
             let r = sim.step(&(nominal + Vector3::ith(i, sign * eps))).unwrap();
             tips[j] = r.tip_position_m;
             entries[j] = sim.entry_point_m().unwrap();
+            directions[j] = sim.needle().tip_direction().into_inner();
         }
+        direction_fd.set_column(i, &((directions[0] - directions[1]) / (2.0 * eps)));
         tip_fd.set_column(i, &((tips[0] - tips[1]) / (2.0 * eps)));
         entry_fd[i] = (entries[0] - entries[1]) / (2.0 * eps);
     }
@@ -54,6 +58,17 @@ fn sensitivities_match_finite_differences_of_full_steps() {
     assert!(
         err < 0.02 * scale,
         "J_tip differs by {err:e} (scale {scale:e})"
+    );
+    // The tip direction's Jacobian (1/m), to 2 % of its largest entry.
+    println!(
+        "J_dir {:.6} finite differences {:.6}",
+        s.tip_direction_jacobian, direction_fd
+    );
+    let scale = direction_fd.amax();
+    let err = (s.tip_direction_jacobian - direction_fd).amax();
+    assert!(
+        err < 0.02 * scale,
+        "J_dir differs by {err:e} (scale {scale:e})"
     );
     // The entry rows: each column's lateral entry displacement has the analytic magnitude.
     for i in 0..3 {
@@ -80,6 +95,8 @@ fn sensitivities_match_finite_differences_of_full_steps() {
     let mut sim_nominal = replay(&commands);
     let r = sim_nominal.step(&nominal).unwrap();
     assert!((r.tip_position_m - s.predicted_tip_m).norm() < 1e-9);
+    let direction = sim_nominal.needle().tip_direction().into_inner();
+    assert!((direction - s.predicted_tip_direction).norm() < 1e-9);
 }
 
 #[test]
@@ -100,14 +117,12 @@ fn controlled_insertion_keeps_the_rcm_the_speed_limit_and_the_kkt_conditions() {
         let target = end * (s / end.norm());
         sim.begin_step_with(&controller.nominal_command_m())
             .unwrap();
-        let c = controller.command(&mut sim, &target).unwrap();
-        let dq0 = c.sensitivities.nominal_dq_m;
-        let input = QpInput {
-            tip_jacobian: c.sensitivities.tip_jacobian,
-            tip_error_m: c.tip_error_m + c.sensitivities.tip_jacobian * dq0,
-            entry_jacobian: c.sensitivities.entry_jacobian,
-            entry_gap_m: c.sensitivities.entry_gap_m - c.sensitivities.entry_jacobian * dq0,
-        };
+        let ahead = end * ((s + controller.lookahead_m()) / end.norm());
+        let c = controller
+            .command_along(&mut sim, &target, Some(&ahead))
+            .unwrap();
+        let input = controller.qp_input(&c.sensitivities, &target, Some(&ahead));
+        assert!(input.lookahead_jacobian.amax() > 0.0);
         worst_kkt = worst_kkt.max(controller.qp().kkt_residual(&input, &c.displacement_m));
         let r = sim.finish_step(&c.displacement_m).unwrap();
         assert!(

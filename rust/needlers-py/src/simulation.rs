@@ -171,6 +171,12 @@ impl PySimulator {
         self.sim.step_limit_m()
     }
 
+    /// Look-ahead distance of the inverse controller (m); 0 when the term is off.
+    #[getter]
+    fn lookahead_m(&self) -> f64 {
+        self.controller.lookahead_m()
+    }
+
     #[getter]
     fn insertion_speed_m_s(&self) -> f64 {
         self.config.controller.insertion_speed_m_s
@@ -241,19 +247,23 @@ impl PySimulator {
     }
 
     /// Inverse command toward `target_m` for the next step (begins the step; it is finished by
-    /// the next `step_command`).
+    /// the next `step_command`); `ahead_m`, the trajectory's point `lookahead_m` further on,
+    /// enables the look-ahead term.
+    #[pyo3(signature = (target_m, ahead_m=None))]
     fn inverse_command<'py>(
         &mut self,
         py: Python<'py>,
         target_m: [f64; 3],
+        ahead_m: Option<[f64; 3]>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let target = vec3(target_m);
+        let ahead = ahead_m.map(vec3);
         let nominal = self.last_dq;
         let (sim, controller) = (&mut self.sim, &mut self.controller);
         let command = py
             .detach(|| -> needlers_core::Result<InverseCommand> {
                 sim.begin_step_with(&nominal)?;
-                controller.command(sim, &target)
+                controller.command_along(sim, &target, ahead.as_ref())
             })
             .py_err()?;
         self.pending = true;
@@ -283,21 +293,25 @@ impl PySimulator {
         report_dict(py, &report)
     }
 
-    /// Inverse command toward `target_m` and the step it commands, in one call.
+    /// Inverse command toward `target_m` (look-ahead target `ahead_m`) and the step it commands,
+    /// in one call.
     #[allow(clippy::type_complexity)]
+    #[pyo3(signature = (target_m, ahead_m=None))]
     fn step_inverse<'py>(
         &mut self,
         py: Python<'py>,
         target_m: [f64; 3],
+        ahead_m: Option<[f64; 3]>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         let target = vec3(target_m);
+        let ahead = ahead_m.map(vec3);
         let nominal = self.last_dq;
         self.pending = false;
         let (sim, controller) = (&mut self.sim, &mut self.controller);
         let (report, command) = py
             .detach(|| -> needlers_core::Result<(StepReport, InverseCommand)> {
                 sim.begin_step_with(&nominal)?;
-                let command = controller.command(sim, &target)?;
+                let command = controller.command_along(sim, &target, ahead.as_ref())?;
                 let mut report = sim.finish_step(&command.displacement_m)?;
                 report.timings.sensitivity_s = command.sensitivities.time_s;
                 report.timings.qp_s = command.qp_s;

@@ -5,10 +5,13 @@
 //! the QP's model of the tip is `P(dq) = P(dq0) + J_tip (dq - dq0)` and of the entry point
 //! `g(dq) = g(dq0) + J_ent (dq - dq0)`: the objective's error and gap terms are
 //! `e = P_target - P(dq0) + J_tip dq0` and `g_ent = g(dq0) - J_ent dq0`.
+//!
+//! Given also the trajectory's point `L` ahead of the target (`[controller] lookahead_m`), the
+//! look-ahead effector `P_tip + L t_tip` is driven to it in the same way (see [`super::qp`]).
 
 use std::time::Instant;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::qp::{CommandQp, QpInput, QpStatus, QpWeights};
 use crate::error::Result;
@@ -36,6 +39,7 @@ pub struct InverseCommand {
 #[derive(Debug, Clone)]
 pub struct InverseController {
     qp: CommandQp,
+    lookahead_m: f64,
     last_command_m: Vector3<f64>,
 }
 
@@ -47,8 +51,10 @@ impl InverseController {
             qp: CommandQp::new(QpWeights {
                 entry_weight: c.entry_weight,
                 regularisation: c.regularisation,
+                lookahead_weight: c.lookahead_weight,
                 step_limit_m: c.robot_speed_limit_m_s * config.simulation.dt_s,
             })?,
+            lookahead_m: c.lookahead_m,
             last_command_m: Vector3::zeros(),
         })
     }
@@ -68,34 +74,72 @@ impl InverseController {
         self.last_command_m = Vector3::zeros();
     }
 
+    /// Look-ahead distance `L` (m); 0 when the look-ahead term is off.
+    pub fn lookahead_m(&self) -> f64 {
+        self.lookahead_m
+    }
+
     /// Command toward `target_m` (m, world) for the step `sim` has begun
-    /// ([`Insertion::begin_step_with`], ideally at [`InverseController::nominal_command_m`]).
+    /// ([`Insertion::begin_step_with`], ideally at [`InverseController::nominal_command_m`]),
+    /// without a look-ahead target.
     pub fn command(
         &mut self,
         sim: &mut Insertion,
         target_m: &Vector3<f64>,
     ) -> Result<InverseCommand> {
+        self.command_along(sim, target_m, None)
+    }
+
+    /// Command toward `target_m` with `ahead_m`, the trajectory's point
+    /// [`InverseController::lookahead_m`] further along (m, world), for the look-ahead term.
+    pub fn command_along(
+        &mut self,
+        sim: &mut Insertion,
+        target_m: &Vector3<f64>,
+        ahead_m: Option<&Vector3<f64>>,
+    ) -> Result<InverseCommand> {
         let t0 = Instant::now();
         let sensitivities = sim.sensitivities()?;
-        let dq0 = sensitivities.nominal_dq_m;
-        let tip_error_m = target_m - sensitivities.predicted_tip_m;
+        let input = self.qp_input(&sensitivities, target_m, ahead_m);
         let t1 = Instant::now();
-        let outcome = self.qp.solve(&QpInput {
-            tip_jacobian: sensitivities.tip_jacobian,
-            tip_error_m: tip_error_m + sensitivities.tip_jacobian * dq0,
-            entry_jacobian: sensitivities.entry_jacobian,
-            entry_gap_m: sensitivities.entry_gap_m - sensitivities.entry_jacobian * dq0,
-        });
+        let outcome = self.qp.solve(&input);
         self.last_command_m = outcome.command_m;
         let qp_s = t1.elapsed().as_secs_f64();
         Ok(InverseCommand {
             displacement_m: outcome.command_m,
             status: outcome.status,
             sensitivities,
-            tip_error_m,
+            tip_error_m: target_m - sensitivities.predicted_tip_m,
             qp_s,
             time_s: t0.elapsed().as_secs_f64(),
         })
+    }
+
+    /// The QP's data for `s`, linearised about its nominal command (see the module docs).
+    pub fn qp_input(
+        &self,
+        s: &Sensitivities,
+        target_m: &Vector3<f64>,
+        ahead_m: Option<&Vector3<f64>>,
+    ) -> QpInput {
+        let dq0 = s.nominal_dq_m;
+        let (lookahead_jacobian, lookahead_error_m) = match ahead_m {
+            Some(ahead) if self.lookahead_m > 0.0 => {
+                let l = self.lookahead_m;
+                let j = s.tip_jacobian + l * s.tip_direction_jacobian;
+                let predicted = s.predicted_tip_m + l * s.predicted_tip_direction;
+                (j, ahead - predicted + j * dq0)
+            }
+            _ => (Matrix3::zeros(), Vector3::zeros()),
+        };
+        QpInput {
+            tip_jacobian: s.tip_jacobian,
+            tip_error_m: target_m - s.predicted_tip_m + s.tip_jacobian * dq0,
+            entry_jacobian: s.entry_jacobian,
+            entry_gap_m: s.entry_gap_m - s.entry_jacobian * dq0,
+            lookahead_jacobian,
+            lookahead_error_m,
+        }
     }
 
     /// A full controlled step toward `target_m`: begin, command, finish.
@@ -104,8 +148,18 @@ impl InverseController {
         sim: &mut Insertion,
         target_m: &Vector3<f64>,
     ) -> Result<(StepReport, InverseCommand)> {
+        self.step_along(sim, target_m, None)
+    }
+
+    /// A full controlled step toward `target_m` with the look-ahead target `ahead_m`.
+    pub fn step_along(
+        &mut self,
+        sim: &mut Insertion,
+        target_m: &Vector3<f64>,
+        ahead_m: Option<&Vector3<f64>>,
+    ) -> Result<(StepReport, InverseCommand)> {
         sim.begin_step_with(&self.last_command_m)?;
-        let command = self.command(sim, target_m)?;
+        let command = self.command_along(sim, target_m, ahead_m)?;
         let mut report = sim.finish_step(&command.displacement_m)?;
         report.timings.sensitivity_s = command.sensitivities.time_s;
         report.timings.qp_s = command.qp_s;

@@ -2,12 +2,18 @@
 //!
 //! ```text
 //! min_dq  1/2 |J_tip dq - e|^2 + 1/2 w_ent |g_ent + J_ent dq|^2 + 1/2 eps |dq|^2
+//!         + 1/2 w_la |J_la dq - e_la|^2
 //! s.t.    |dq_i| <= v_max dt
 //! ```
 //!
-//! `dq` is the base translation over one step [m]. Expanding the objective gives
-//! `1/2 dq^T P dq + c^T dq` with `P = J_tip^T J_tip + w_ent J_ent^T J_ent + eps I` and
-//! `c = -J_tip^T e + w_ent J_ent^T g_ent`.
+//! `dq` is the base translation over one step [m]. The last term is an optional look-ahead
+//! effector: the point `P_tip + L t_tip` a distance `L` ahead of the tip along its direction,
+//! with error `e_la` to the trajectory's point `L` further on and Jacobian
+//! `J_la = J_tip + L J_dir`. It lets the controller see the tip's heading, which a symmetric
+//! needle in tissue changes far more readily than the tip's position (see
+//! `docs/controller.md` in the repository). Expanding the objective gives `1/2 dq^T P dq + c^T dq` with
+//! `P = J_tip^T J_tip + w_ent J_ent^T J_ent + eps I + w_la J_la^T J_la` and
+//! `c = -J_tip^T e + w_ent J_ent^T g_ent - w_la J_la^T e_la`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -24,6 +30,8 @@ pub struct QpWeights {
     pub entry_weight: f64,
     /// Regularisation of the command magnitude (dimensionless, > 0 keeps `P` positive definite).
     pub regularisation: f64,
+    /// Weight of the look-ahead term (dimensionless, >= 0; 0 disables it).
+    pub lookahead_weight: f64,
     /// Largest base translation per step and axis [m] (`v_max dt`, > 0).
     pub step_limit_m: f64,
 }
@@ -43,6 +51,12 @@ impl QpWeights {
                 self.regularisation,
                 self.regularisation > 0.0,
                 "> 0",
+            ),
+            (
+                "controller.lookahead_weight",
+                self.lookahead_weight,
+                self.lookahead_weight >= 0.0,
+                ">= 0",
             ),
             (
                 "controller.step_limit_m",
@@ -75,6 +89,10 @@ pub struct QpInput {
     pub entry_jacobian: Matrix2x3<f64>,
     /// Current entry-point lateral gap `g_ent` [m].
     pub entry_gap_m: Vector2<f64>,
+    /// `J_la = d(P_tip + L t_tip) / dq` (3x3, dimensionless); zero without a look-ahead target.
+    pub lookahead_jacobian: Matrix3<f64>,
+    /// Look-ahead error `e_la` [m]; zero without a look-ahead target.
+    pub lookahead_error_m: Vector3<f64>,
 }
 
 /// How a command was obtained.
@@ -127,11 +145,14 @@ impl CommandQp {
         let w = &self.weights;
         let jt = &input.tip_jacobian;
         let je = &input.entry_jacobian;
+        let jl = &input.lookahead_jacobian;
         let p = jt.transpose() * jt
             + w.entry_weight * je.transpose() * je
-            + w.regularisation * Matrix3::identity();
+            + w.regularisation * Matrix3::identity()
+            + w.lookahead_weight * jl.transpose() * jl;
         let c = -jt.transpose() * input.tip_error_m
-            + w.entry_weight * je.transpose() * input.entry_gap_m;
+            + w.entry_weight * je.transpose() * input.entry_gap_m
+            - w.lookahead_weight * jl.transpose() * input.lookahead_error_m;
         (p, c)
     }
 

@@ -14,12 +14,14 @@
 //! ```
 //!
 //! with `X = A^-1 H^T`, `E` the entry material point's interpolation and `F_lat` the two lateral
-//! directions there. Sliding rows keep their force (`d lambda = 0`), separated contact rows stay
+//! directions there. The tip's rotation over the step follows from the same formula on the tip
+//! node's rotational rows, `J_rot = h dw_tip - h^2 X_n,tip_rot,a W_aa^-1 D_a`, and the tip
+//! direction `t` turns by it: `J_dir = d t / d dq = -[t]_x J_rot`. Sliding rows keep their force (`d lambda = 0`), separated contact rows stay
 //! inactive.
 
 use std::time::Instant;
 
-use nalgebra::{DMatrix, Matrix2x3, Matrix3, SVector, Vector2, Vector3};
+use nalgebra::{DMatrix, Matrix2x3, Matrix3, SVector, UnitQuaternion, Vector2, Vector3};
 
 use super::rows::BlockKind;
 use super::scene::Insertion;
@@ -40,6 +42,10 @@ pub struct Sensitivities {
     pub nominal_dq_m: Vector3<f64>,
     /// Tip position at the end of the step with the nominal base translation (m).
     pub predicted_tip_m: Vector3<f64>,
+    /// `d t_tip / d dq` of the unit tip direction (1/m).
+    pub tip_direction_jacobian: Matrix3<f64>,
+    /// Unit tip direction at the end of the step with the nominal base translation.
+    pub predicted_tip_direction: Vector3<f64>,
     /// `d g_ent / d dq` (dimensionless); zero before the entry point is active.
     pub entry_jacobian: Matrix2x3<f64>,
     /// Entry point's lateral displacement from its rest position at the end of the step with
@@ -72,6 +78,7 @@ impl Insertion {
             self.base_response(&g, out)?;
         }
         let mut tip_jacobian = Matrix3::from_fn(|r, c| dt * dv[c][tip + r]);
+        let mut rotation_jacobian = Matrix3::from_fn(|r, c| dt * dv[c][tip + 3 + r]);
         let w = &self.work;
         let active = active_rows(&w.laws, &w.lambda0);
         let a = active.len();
@@ -79,9 +86,17 @@ impl Insertion {
         for k in 0..3 {
             predicted_tip_m[k] += dt * w.dv_nominal[tip + k];
         }
+        // The step turns the tip by h (omega + d omega): its current angular velocity plus the free,
+        // base and constraint changes.
+        let (omega, dv_free) = (self.needle.velocities(), self.needle.step_velocity_change());
+        let mut tip_turn = Vector3::from_fn(|k, _| {
+            let r = tip + 3 + k;
+            dt * (omega[r] + dv_free[r] + w.dv_nominal[r])
+        });
         for (c, &l) in w.lambda0.iter().enumerate() {
             for k in 0..3 {
                 predicted_tip_m[k] += dt * dt * w.xn[c * nn + tip + k] * l;
+                tip_turn[k] += dt * dt * w.xn[c * nn + tip + 3 + k] * l;
             }
         }
         let mut entry_jacobian = Matrix2x3::zeros();
@@ -109,10 +124,14 @@ impl Insertion {
             }
             for r in 0..3 {
                 for c in 0..3 {
-                    let corr: f64 = (0..a)
-                        .map(|j| w.xn[active[j] * nn + tip + r] * y[(j, c)])
-                        .sum();
+                    let (corr, turn): (f64, f64) = (0..a)
+                        .map(|j| {
+                            let col = active[j] * nn + tip;
+                            (w.xn[col + r] * y[(j, c)], w.xn[col + 3 + r] * y[(j, c)])
+                        })
+                        .fold((0.0, 0.0), |acc, v| (acc.0 + v.0, acc.1 + v.1));
                     tip_jacobian[(r, c)] -= dt * dt * corr;
+                    rotation_jacobian[(r, c)] -= dt * dt * turn;
                 }
             }
             if let Some(entry) = self.entry_block() {
@@ -155,10 +174,16 @@ impl Insertion {
                 }
             }
         }
+        let tip_orientation = self.needle.orientations()[self.needle.node_count() - 1];
+        let predicted_tip_direction =
+            (UnitQuaternion::from_scaled_axis(tip_turn) * tip_orientation) * Vector3::z();
+        let tip_direction_jacobian = -predicted_tip_direction.cross_matrix() * rotation_jacobian;
         Ok(Sensitivities {
             nominal_dq_m: w.nominal_dq,
             tip_jacobian,
             predicted_tip_m,
+            tip_direction_jacobian,
+            predicted_tip_direction,
             entry_jacobian,
             entry_gap_m,
             active_rows: a,

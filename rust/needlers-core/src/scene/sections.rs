@@ -121,6 +121,11 @@ pub struct ControllerConfig {
     pub entry_weight: f64,
     /// Regularisation `eps` on `|dq|^2` (dimensionless), `>= 0`. Default 1e-3.
     pub regularisation: f64,
+    /// Look-ahead distance `L` along the tip direction (m), `>= 0`; 0 disables the look-ahead
+    /// term. Default 0.04.
+    pub lookahead_m: f64,
+    /// Weight `w_la` of the look-ahead term (dimensionless), `>= 0`. Default 30.
+    pub lookahead_weight: f64,
 }
 
 /// `[trajectory]`: target trajectories for data generation and evaluation.

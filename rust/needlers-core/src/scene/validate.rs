@@ -149,7 +149,9 @@ fn controller(c: &ControllerConfig) -> Check {
     positive("controller.insertion_speed_m_s", c.insertion_speed_m_s)?;
     positive("controller.robot_speed_limit_m_s", c.robot_speed_limit_m_s)?;
     non_negative("controller.entry_weight", c.entry_weight)?;
-    non_negative("controller.regularisation", c.regularisation)
+    non_negative("controller.regularisation", c.regularisation)?;
+    non_negative("controller.lookahead_m", c.lookahead_m)?;
+    non_negative("controller.lookahead_weight", c.lookahead_weight)
 }
 
 /// Trajectories must end inside the foam, curved overlays included.
