@@ -174,11 +174,11 @@ def test_a_failing_simulation_keeps_the_steps_made_so_far(
     original = Simulator.step_inverse
     calls = [0]
 
-    def step_then_fail(self: Simulator, target_m: Any) -> Any:
+    def step_then_fail(self: Simulator, target_m: Any, ahead_m: Any = None) -> Any:
         calls[0] += 1
         if calls[0] > 25:
             raise DivergenceError("simulation diverged: step 25: element 3 inverted")
-        return original(self, target_m)
+        return original(self, target_m, ahead_m)
 
     monkeypatch.setattr(Simulator, "step_inverse", step_then_fail)
     out = tmp_path / "failed"
