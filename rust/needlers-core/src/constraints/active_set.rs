@@ -92,55 +92,32 @@ impl ActiveSetWork {
             return None;
         }
         let m = delta_free.len();
-        let (lo, hi) = (&self.lo, &self.hi);
         self.trial.clear();
         self.trial.extend_from_slice(lambda);
-        let x = &mut self.trial;
-        self.side.clear();
-        self.side.extend((0..m).map(|i| {
-            if x[i] <= lo[i] {
-                Side::Lower
-            } else if x[i] >= hi[i] {
-                Side::Upper
-            } else {
-                Side::Free
-            }
-        }));
-        let side = &mut self.side;
+        self.classify_trial();
         for iteration in 1..=max_iterations {
             for i in 0..m {
-                match side[i] {
-                    Side::Lower => x[i] = lo[i],
-                    Side::Upper => x[i] = hi[i],
+                match self.side[i] {
+                    Side::Lower => self.trial[i] = self.lo[i],
+                    Side::Upper => self.trial[i] = self.hi[i],
                     Side::Free => {}
                 }
             }
-            self.free.clear();
-            self.free.extend((0..m).filter(|&i| side[i] == Side::Free));
-            let free = &self.free;
-            if !solve_free_block(
-                w,
-                delta_free,
-                side,
-                x,
-                free,
-                &mut self.matrix,
-                &mut self.rhs,
-                &mut self.dropped,
-            ) {
+            if !self.solve_free_rows(w, delta_free) {
                 return None;
             }
-            for (r, &i) in free.iter().enumerate() {
-                x[i] = self.rhs[r];
+            for (r, &i) in self.free.iter().enumerate() {
+                self.trial[i] = self.rhs[r];
             }
+            let (lo, hi, x) = (&self.lo, &self.hi, &self.trial);
             let mut changed = false;
             for i in 0..m {
-                let next = match side[i] {
+                let next = match self.side[i] {
                     Side::Free if x[i] < lo[i] => Side::Lower,
                     Side::Free if x[i] > hi[i] => Side::Upper,
                     Side::Free => Side::Free,
                     at_bound => {
-                        let g: f64 = delta_free[i] + (0..m).map(|j| w[(i, j)] * x[j]).sum::<f64>();
+                        let g = gradient(w, delta_free, x, i);
                         let release = lo[i] < hi[i]
                             && match at_bound {
                                 Side::Lower => g < -tolerance_m,
@@ -153,8 +130,8 @@ impl ActiveSetWork {
                         }
                     }
                 };
-                if next != side[i] {
-                    side[i] = next;
+                if next != self.side[i] {
+                    self.side[i] = next;
                     changed = true;
                 }
             }
@@ -182,45 +159,24 @@ impl ActiveSetWork {
         max_iterations: usize,
     ) -> Option<usize> {
         let m = delta_free.len();
-        let (lo, hi) = (&self.lo, &self.hi);
-        let x = &mut self.trial;
         for i in 0..m {
-            x[i] = x[i].clamp(lo[i], hi[i]);
-            self.side[i] = if x[i] <= lo[i] {
-                Side::Lower
-            } else if x[i] >= hi[i] {
-                Side::Upper
-            } else {
-                Side::Free
-            };
+            self.trial[i] = self.trial[i].clamp(self.lo[i], self.hi[i]);
         }
-        let side = &mut self.side;
-        let y = &mut self.target;
-        y.resize(m, 0.0);
+        self.classify_trial();
+        self.target.resize(m, 0.0);
         for iteration in 1..=max_iterations {
-            self.free.clear();
-            self.free.extend((0..m).filter(|&i| side[i] == Side::Free));
-            let free = &self.free;
-            if !solve_free_block(
-                w,
-                delta_free,
-                side,
-                x,
-                free,
-                &mut self.matrix,
-                &mut self.rhs,
-                &mut self.dropped,
-            ) {
+            if !self.solve_free_rows(w, delta_free) {
                 return None;
             }
+            let (lo, hi, x, y) = (&self.lo, &self.hi, &mut self.trial, &mut self.target);
             y.copy_from_slice(x);
-            for (r, &i) in free.iter().enumerate() {
+            for (r, &i) in self.free.iter().enumerate() {
                 y[i] = self.rhs[r];
             }
             // Ratio test: the largest step toward y that stays within the bounds.
             let mut alpha = 1.0;
             let mut blocking = None;
-            for &i in free {
+            for &i in &self.free {
                 let d = y[i] - x[i];
                 let limit = if d < 0.0 { lo[i] } else { hi[i] };
                 if limit.is_finite() && d != 0.0 {
@@ -231,30 +187,30 @@ impl ActiveSetWork {
                     }
                 }
             }
-            for &i in free {
+            for &i in &self.free {
                 x[i] += alpha * (y[i] - x[i]);
             }
             if let Some((i, bound)) = blocking {
                 x[i] = if bound == Side::Lower { lo[i] } else { hi[i] };
-                side[i] = bound;
+                self.side[i] = bound;
                 continue;
             }
             // At the free optimum: release the worst bound row with a wrong-signed gradient.
             let mut worst = None;
             let mut worst_violation = tolerance_m;
             for i in 0..m {
-                if side[i] == Side::Free || lo[i] >= hi[i] {
+                if self.side[i] == Side::Free || lo[i] >= hi[i] {
                     continue;
                 }
-                let g: f64 = delta_free[i] + (0..m).map(|j| w[(i, j)] * x[j]).sum::<f64>();
-                let violation = if side[i] == Side::Lower { -g } else { g };
+                let g = gradient(w, delta_free, x, i);
+                let violation = if self.side[i] == Side::Lower { -g } else { g };
                 if violation > worst_violation {
                     worst_violation = violation;
                     worst = Some(i);
                 }
             }
             match worst {
-                Some(i) => side[i] = Side::Free,
+                Some(i) => self.side[i] = Side::Free,
                 None => {
                     lambda.copy_from_slice(x);
                     return Some(iteration);
@@ -263,6 +219,45 @@ impl ActiveSetWork {
         }
         None
     }
+
+    /// Each row's side from where `trial` lies against its bounds.
+    fn classify_trial(&mut self) {
+        let (lo, hi) = (&self.lo, &self.hi);
+        self.side.clear();
+        self.side
+            .extend(self.trial.iter().enumerate().map(|(i, &x)| {
+                if x <= lo[i] {
+                    Side::Lower
+                } else if x >= hi[i] {
+                    Side::Upper
+                } else {
+                    Side::Free
+                }
+            }));
+    }
+
+    /// Collects the free rows and solves them with the bound rows fixed at their `trial`
+    /// values, into `rhs` (free order).
+    fn solve_free_rows(&mut self, w: &DMatrix<f64>, delta_free: &[f64]) -> bool {
+        self.free.clear();
+        self.free
+            .extend((0..self.side.len()).filter(|&i| self.side[i] == Side::Free));
+        solve_free_block(
+            w,
+            delta_free,
+            &self.side,
+            &self.trial,
+            &self.free,
+            &mut self.matrix,
+            &mut self.rhs,
+            &mut self.dropped,
+        )
+    }
+}
+
+/// Row `i` of the gradient `delta_free + W x` (the row's violation at forces `x`).
+fn gradient(w: &DMatrix<f64>, delta_free: &[f64], x: &[f64], i: usize) -> f64 {
+    delta_free[i] + (0..x.len()).map(|j| w[(i, j)] * x[j]).sum::<f64>()
 }
 
 /// Solves the free rows of `W x = -delta_free` with the bound rows fixed at their values in `x`,
