@@ -4,7 +4,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::error::Result;
 use crate::mesh::{box_mesh, BoxFace, TetMesh};
-use crate::needle::{Needle, NeedleParams};
+use crate::needle::Needle;
 use crate::scene::{FoamFace, SceneConfig};
 use crate::tissue::{Material, Rayleigh, Tissue};
 
@@ -50,18 +50,7 @@ pub fn build_tissue(config: &SceneConfig) -> Result<Tissue> {
 /// The needle, straight along `+z` with its tip `tip_start_height_m` above the entry point.
 pub fn build_needle(config: &SceneConfig) -> Result<Needle> {
     let n = &config.needle;
-    let params = NeedleParams {
-        length_m: n.length_m,
-        radius_m: n.radius_m,
-        inner_radius_m: n.inner_radius_m,
-        young_pa: n.young_pa,
-        poisson: n.poisson,
-        density_kg_m3: n.density_kg_m3,
-        elements: n.elements,
-        rayleigh_mass: n.rayleigh_mass,
-        rayleigh_stiffness: n.rayleigh_stiffness,
-    };
-    let mut needle = Needle::new(params)?;
+    let mut needle = Needle::new(*n)?;
     let base = Vector3::new(
         0.0,
         0.0,

@@ -1,5 +1,7 @@
 //! Needle material, geometry and discretisation parameters, and the circular cross-section.
 
+use serde::{Deserialize, Serialize};
+
 use crate::error::{NeedlersError, Result};
 
 /// Cross-section properties of a solid or hollow circular rod.
@@ -64,8 +66,11 @@ impl Section {
 /// Parameters of the needle model.
 ///
 /// Defaults (see [`NeedleParams::default`]): solid steel rod, 180 mm long, radius 0.5 mm,
-/// E = 200 GPa, nu = 0.3, 7850 kg/m^3, 36 elements, Rayleigh damping 0.1 / 0.1.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// E = 200 GPa, nu = 0.3, 7850 kg/m^3, 36 elements, Rayleigh damping 0.1 / 0.1. It is also the
+/// scene file's `[needle]` section ([`crate::scene::NeedleConfig`]), whose defaults are those of
+/// the built-in scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct NeedleParams {
     /// Needle length from base to tip (m). Default 0.18.
     pub length_m: f64,

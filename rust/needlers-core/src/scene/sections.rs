@@ -52,29 +52,9 @@ impl TissueConfig {
     }
 }
 
-/// `[needle]`: a straight rod of co-rotational Timoshenko beams (hollow if `inner_radius_m > 0`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NeedleConfig {
-    /// Length from base to tip (m). Default 0.18.
-    pub length_m: f64,
-    /// Outer radius (m). Default 0.0005.
-    pub radius_m: f64,
-    /// Inner radius (m), `0 <= inner < radius`. Default 0 (solid).
-    pub inner_radius_m: f64,
-    /// Young's modulus (Pa). Default 200 GPa.
-    pub young_pa: f64,
-    /// Poisson's ratio, in (-1, 0.5). Default 0.3.
-    pub poisson: f64,
-    /// Density (kg/m^3). Default 7850.
-    pub density_kg_m3: f64,
-    /// Number of beam elements (`>= 1`). Default 36.
-    pub elements: usize,
-    /// Rayleigh mass coefficient (1/s), `>= 0`. Default 0.1.
-    pub rayleigh_mass: f64,
-    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.01.
-    pub rayleigh_stiffness: f64,
-}
+/// `[needle]`: a straight rod of co-rotational Timoshenko beams (hollow if `inner_radius_m > 0`);
+/// the needle model's own parameters, so the file maps onto the physics without a copy.
+pub type NeedleConfig = crate::needle::NeedleParams;
 
 /// `[interaction]`: needle-tissue constraint laws and their solver.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
