@@ -10,10 +10,10 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
+from needlers.cli._errors import exit_on_error
 from needlers.dataset import info as column_info
 from needlers.dataset import load_manifest
 from needlers.dataset import validate as find_problems
-from needlers.errors import NeedlersError
 
 app = typer.Typer(help="Inspect and check dataset folders.", no_args_is_help=True, add_completion=False)
 
@@ -27,12 +27,9 @@ def _number(value: float | None) -> str:
 @app.command()
 def info(folder: _Folder) -> None:
     """Print the dataset's configuration and per-column summary statistics."""
-    try:
+    with exit_on_error():
         manifest = load_manifest(folder)
         summary = column_info(folder)
-    except NeedlersError as error:
-        typer.echo(f"error: {error}", err=True)
-        raise typer.Exit(code=1) from None
     configuration = manifest["configuration"]
     rows = sum(int(s["rows"]) for s in manifest["shards"])
     done, wanted = len(manifest["shards"]), len(configuration["trajectories"])

@@ -18,7 +18,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from needlers.errors import NeedlersError
+from needlers.cli._errors import exit_on_error
 from needlers.evaluate import EvaluationSummary
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.simulation import read_scene_file
@@ -94,7 +94,7 @@ def evaluate(
     counts = parse_grid(straight_grid, "--straight-grid")
     console = Console()
     progress, on_run = progress_bar(console)
-    try:
+    with exit_on_error():
         scene_text = read_scene_file(scene) if scene is not None else None
         with progress:
             summary = run_evaluate(
@@ -108,9 +108,6 @@ def evaluate(
                 overwrite=overwrite,
                 on_run=on_run,
             )
-    except (NeedlersError, OSError) as error:
-        typer.echo(f"error: {error}", err=True)
-        raise typer.Exit(code=1) from None
     print_results(console, summary)
     if summary.failures:
         raise typer.Exit(code=1)

@@ -8,9 +8,9 @@ from typing import Annotated
 
 import typer
 
+from needlers.cli._errors import exit_on_error
 from needlers.dataset.generate import default_trajectories, resolve_scene_toml
 from needlers.dataset.generate import generate as run_generate
-from needlers.errors import NeedlersError
 
 _GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
@@ -52,7 +52,7 @@ def generate(
 ) -> None:
     """Simulate straight insertions to a grid of endpoints and store one row per control step."""
     counts = _grid(grid)
-    try:
+    with exit_on_error():
         scene_text = scene.read_text(encoding="utf-8") if scene is not None else None
         trajectories = None
         if counts is not None or depth_mm is not None:
@@ -70,8 +70,5 @@ def generate(
             workers=workers,
             overwrite=overwrite,
         )
-    except (NeedlersError, OSError) as error:
-        typer.echo(f"error: {error}", err=True)
-        raise typer.Exit(code=1) from None
     if summary.failures:
         raise typer.Exit(code=1)

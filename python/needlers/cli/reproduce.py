@@ -8,8 +8,8 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
+from needlers.cli._errors import exit_on_error
 from needlers.cli.evaluate import print_results, progress_bar
-from needlers.errors import NeedlersError
 from needlers.pipeline import reproduce as run_reproduce
 from needlers.training import PAPER_TEST_RMSE_MM
 
@@ -44,7 +44,7 @@ def reproduce(
         if message.startswith("stage 3/3"):  # after the dataset generation's own progress bar
             progress.start()
 
-    try:
+    with exit_on_error(cleanup=progress.stop):
         summary = run_reproduce(
             out,
             workers=workers,
@@ -54,10 +54,6 @@ def reproduce(
             on_stage=on_stage,
             on_run=on_run,
         )
-    except (NeedlersError, OSError) as error:
-        progress.stop()
-        typer.echo(f"error: {error}", err=True)
-        raise typer.Exit(code=1) from None
     progress.stop()
     rmse = "n/a" if summary.test_rmse_mm is None else f"{summary.test_rmse_mm:.3f} mm"
     console.print(

@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from needlers.errors import NeedlersError
+from needlers.cli._errors import exit_on_error
 from needlers.runs import RunSummary, default_run_folder
 from needlers.runs import simulate as run_simulate
 from needlers.simulation import read_scene_file
@@ -102,7 +102,7 @@ def simulate(
             progress.start()
         progress.update(task, completed=done, total=total)
 
-    try:
+    with exit_on_error():
         scene_text = read_scene_file(scene) if scene is not None else None
         try:
             summary = run_simulate(
@@ -125,7 +125,4 @@ def simulate(
             )
         finally:
             progress.stop()
-    except (NeedlersError, OSError) as error:
-        typer.echo(f"error: {error}", err=True)
-        raise typer.Exit(code=1) from None
     _print_summary(console, summary)

@@ -9,8 +9,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from needlers.cli._errors import exit_on_error
 from needlers.elm import ACTIVATIONS, Activation
-from needlers.errors import NeedlersError
 from needlers.training import PAPER_TEST_RMSE_MM, SplitBy, train_elm
 
 
@@ -43,7 +43,7 @@ def train(
     )
     chosen_split: SplitBy = "trajectory" if split == "trajectory" else "row"
     console = Console()
-    try:
+    with exit_on_error():  # bad input or unreadable files: a message, not a trace
         result = train_elm(
             dataset_folder,
             hidden=hidden,
@@ -54,9 +54,6 @@ def train(
             split_by=chosen_split,
         )
         npz_path, json_path = result.save(out)
-    except (NeedlersError, OSError) as error:  # bad input or unreadable files: a message, not a trace
-        console.print(f"[red]error:[/red] {error}")
-        raise typer.Exit(code=1) from None
 
     table = Table(
         title="ELM command RMSE",
