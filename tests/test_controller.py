@@ -9,9 +9,9 @@ import pytest
 
 from needlers.errors import InvalidParameterError
 from needlers.metrics import trajectory_metrics
-from needlers.rollout import run_insertion
+from needlers.rollout import run_insertion, steps_for
 from needlers.simulation import Simulator
-from needlers.trajectories import straight
+from needlers.trajectories import curved, straight
 
 
 @pytest.mark.parametrize("end_mm", [(0.0, 0.0, 110.0), (21.0, 9.0, 110.0)], ids=["centre", "corner"])
@@ -24,6 +24,19 @@ def test_straight_insertion_to_110_mm_is_followed_within_100_um(end_mm: tuple[fl
     limit_mm = 0.02 * 0.01 * 1e3
     commands = log.select("command_x_mm", "command_y_mm", "command_z_mm").to_numpy()
     assert np.abs(commands).max() <= limit_mm + 1e-9
+
+
+def test_curved_insertion_runs_without_divergence_and_bends_toward_the_curve() -> None:
+    # The 1 mm on 10 mm sines is out of reach in this foam (docs/controller.md); what must hold is
+    # that the run completes and steers: staying on the chord would leave A / sqrt(2) = 7.07 mm RMS.
+    amplitude_m = 0.01
+    path = curved(end_m=(0.0, 0.0, 0.11), amplitude_m=amplitude_m, axis="x")
+    log = run_insertion(path)  # a divergence would raise
+    assert log.height == steps_for(path, Simulator())
+    rmse_um = float(trajectory_metrics(log)["tip_rmse_um"][0])
+    assert rmse_um < 0.8 * amplitude_m / np.sqrt(2.0) * 1e6, f"tip RMSE {rmse_um:.0f} um"
+    tip_x_mm = log["tip_x_mm"].to_numpy()
+    assert tip_x_mm.max() > 3.0  # the tip left the chord toward the sine's side
 
 
 def test_base_axis_passes_through_the_rcm_every_step() -> None:
