@@ -4,7 +4,8 @@
 //! `NEEDLERS_BENCH_JSON` names a file.
 //!
 //! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
-//! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm).
+//! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm);
+//! `NEEDLERS_BENCH_SCENES=default` (or `fine`) runs one scene only.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -118,8 +119,13 @@ fn main() -> Result<()> {
             depth_m: depth_m.min(0.04),
         },
     ];
+    let only = std::env::var("NEEDLERS_BENCH_SCENES").ok();
+    let selected = cases.iter().zip(["default", "fine"]).filter(|(_, key)| {
+        only.as_deref()
+            .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))
+    });
     let mut json = String::from("[");
-    for (i, case) in cases.iter().enumerate() {
+    for (i, (case, _)) in selected.enumerate() {
         if i > 0 {
             json.push(',');
         }
