@@ -16,6 +16,6 @@ pub use dynamics::StepTimings;
 pub use element::TetElement;
 pub use material::{Material, Rayleigh};
 pub use model::Tissue;
-pub use polar::polar_rotation;
+pub use polar::{polar_rotation, polar_rotation_near};
 pub use statics::{Prescribed, StaticLoad, StaticSolution};
 pub use system::DofMap;

@@ -25,56 +25,69 @@ pub fn polar_rotation(f: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     Some(r)
 }
 
-/// Angle (rad) of the last update below which the warm-started iteration has converged.
-const WARM_TOLERANCE_RAD: f64 = 1e-14;
+/// Angle (rad) of the last Newton update below which the warm-started iteration stops. The
+/// iteration converges quadratically, so the rotation it returns is within about the square of
+/// this (1e-20 rad), i.e. at round-off, of the fixed point.
+const WARM_TOLERANCE_RAD: f64 = 1e-10;
 /// Iterations of the warm-started method before falling back to the SVD.
-const WARM_MAX_ITERATIONS: usize = 40;
+const WARM_MAX_ITERATIONS: usize = 20;
+/// Largest accepted Newton update (rad): a larger one means the guess is far from the polar
+/// rotation (the linearisation does not hold), and the SVD decides.
+const WARM_MAX_UPDATE_RAD: f64 = 0.5;
 
 /// The polar rotation of `f`, found from a nearby rotation `guess` (for example the element's
-/// rotation at the previous step) by the fixed-point iteration of Mueller et al. (2016),
-/// `q <- exp(w) q` with `w = sum_i r_i x f_i / |sum_i r_i . f_i|` (`r_i`, `f_i` the columns of
-/// `R(q)` and `F`), whose fixed point maximises `tr(R^T F)`: the polar rotation when
-/// `det F > 0`. Per-step changes are small, so it converges in a few cheap iterations instead of
-/// an SVD. Inverted or flat elements (`det F <= 0`), non-convergence and non-finite input fall
+/// rotation at the previous step) by Newton's method on the symmetry of `F R^T`.
+///
+/// `R` is the polar rotation exactly when `M = F R^T = R S R^T` is symmetric (and positive
+/// definite). Writing the update as `R <- exp([w]) R`, the skew part of `M` changes to first
+/// order by `-(tr(M) I - sym(M)) w / 2` (as an axial vector), so the Newton step is
+/// `w = (tr(M) I - sym(M))^-1 c` with `c = sum_i r_i x f_i` (`r_i`, `f_i` the columns of `R`
+/// and `F`; `c` is twice the axial vector of `skew(M)`). This is the fixed-point iteration of
+/// Mueller et al. (2016), `w = c / tr(M)`, with the exact Jacobian instead of `tr(M) I`: it
+/// converges quadratically instead of by a factor of about 3 per iteration near `S = I`. The
+/// update is applied as the unit quaternion `(1, w / 2)` normalised (a rotation by
+/// `2 atan(|w| / 2)`, which agrees with `|w|` to third order, so convergence stays quadratic and
+/// no trigonometric function is evaluated). Per-step changes are small, so it converges in two or
+/// three cheap iterations instead of an SVD. Inverted or flat elements (`det F <= 0`), a large or
+/// non-finite update, non-convergence or a stationary point that is not the polar rotation fall
 /// back to [`polar_rotation`]. `guess` is updated to the result.
 pub fn polar_rotation_near(
     f: &Matrix3<f64>,
     guess: &mut UnitQuaternion<f64>,
 ) -> Option<Matrix3<f64>> {
     if f.determinant() > 0.0 {
-        let cols = [
-            f.column(0).into_owned(),
-            f.column(1).into_owned(),
-            f.column(2).into_owned(),
-        ];
         let mut q = *guess;
         for _ in 0..WARM_MAX_ITERATIONS {
             let r = q.to_rotation_matrix().into_inner();
-            let mut cross = Vector3::zeros();
-            let mut dot = 0.0;
-            for (i, fi) in cols.iter().enumerate() {
-                let ri = r.column(i);
-                cross += ri.cross(fi);
-                dot += ri.dot(fi);
-            }
-            let omega = cross / (dot.abs() + 1e-300);
-            let angle = omega.norm();
-            if !angle.is_finite() {
+            let m = f * r.transpose();
+            let c = Vector3::new(
+                m[(2, 1)] - m[(1, 2)],
+                m[(0, 2)] - m[(2, 0)],
+                m[(1, 0)] - m[(0, 1)],
+            );
+            let p = (m + m.transpose()) * 0.5;
+            let j = Matrix3::from_diagonal_element(m.trace()) - p;
+            let Some(w) = j.try_inverse().map(|ji| ji * c) else {
+                break;
+            };
+            let angle = w.norm();
+            if !(angle <= WARM_MAX_UPDATE_RAD) {
                 break;
             }
+            let half = 0.5 * w;
+            let step = nalgebra::Quaternion::new(1.0, half.x, half.y, half.z);
+            q = UnitQuaternion::new_normalize(step * q.into_inner());
             if angle < WARM_TOLERANCE_RAD {
-                // A stationary point is the polar rotation only if S = R^T F is positive
-                // definite (the others, half-turns away, are saddles): Sylvester's criterion.
-                let st = r.tr_mul(f);
-                let minor2 = st[(0, 0)] * st[(1, 1)] - st[(0, 1)] * st[(1, 0)];
-                if st[(0, 0)] > 0.0 && minor2 > 0.0 && st.determinant() > 0.0 {
+                // A stationary point is the polar rotation only if S (similar to sym(F R^T)) is
+                // positive definite (the others, half-turns away, are saddles): Sylvester's
+                // criterion on the last (converged) iterate.
+                let minor2 = p[(0, 0)] * p[(1, 1)] - p[(0, 1)] * p[(1, 0)];
+                if p[(0, 0)] > 0.0 && minor2 > 0.0 && p.determinant() > 0.0 {
                     *guess = q;
-                    return Some(r);
+                    return Some(q.to_rotation_matrix().into_inner());
                 }
                 break;
             }
-            q = UnitQuaternion::from_scaled_axis(omega) * q;
-            q.renormalize();
         }
     }
     let r = polar_rotation(f)?;
