@@ -43,7 +43,8 @@ fn warm_start_matches_the_svd_polar_rotation_to_round_off() {
         for guess_angle in [1e-6, 1e-3, 0.05, 0.3] {
             for _ in 0..200 {
                 let (f, r) = rng.deformation(strain);
-                let mut guess = UnitQuaternion::from_rotation_matrix(&(rng.rotation(guess_angle) * r));
+                let mut guess =
+                    UnitQuaternion::from_rotation_matrix(&(rng.rotation(guess_angle) * r));
                 let near = polar_rotation_near(&f, &mut guess).unwrap();
                 let exact = polar_rotation(&f).unwrap();
                 worst = worst.max(max_abs(&(near - exact)));
@@ -53,7 +54,10 @@ fn warm_start_matches_the_svd_polar_rotation_to_round_off() {
             }
         }
     }
-    assert!(worst < 1e-12, "largest entry difference to the SVD rotation {worst:e}");
+    assert!(
+        worst < 1e-12,
+        "largest entry difference to the SVD rotation {worst:e}"
+    );
 }
 
 #[test]

@@ -95,7 +95,7 @@ impl Insertion {
         Ok(self.report(dq_m, &report, &forces, punctured_now, timings))
     }
 
-    /// Needle `dv = dv_base + h X_n lambda`, tissue `dv = -h X_t lambda`.
+    /// Needle `dv = dv_base + h X_n lambda`, tissue `dv = -h A_t^-1 H_t^T lambda`.
     fn apply_corrections(&mut self, dt: f64, dv_base: &[f64]) -> Result<()> {
         let w = &mut self.work;
         let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());
@@ -109,10 +109,12 @@ impl Insertion {
             for (d, x) in dv_n.iter_mut().zip(&w.xn[c * nn..(c + 1) * nn]) {
                 *d += dt * l * x;
             }
-            for (d, x) in w.tissue_scratch.iter_mut().zip(&w.xt[c * nt..(c + 1) * nt]) {
-                *d -= dt * l * x;
+            for (d, y) in w.tissue_scratch.iter_mut().zip(&w.yt[c * nt..(c + 1) * nt]) {
+                *d -= dt * l * y;
             }
         }
+        // -h A_t^-1 H_t^T lambda = P^T L^-T (-h Y_t lambda): the backward half of one solve.
+        self.tissue.backward_with_factor(&mut w.tissue_scratch)?;
         self.needle.apply_correction(&dv_n)?;
         self.tissue.apply_correction(&w.tissue_scratch)
     }

@@ -49,8 +49,11 @@ pub(crate) struct StepWork {
     pub(crate) tissue_rows: Vec<SparseRow>,
     /// `A_n^-1 H_n^T`, needle free DOFs x rows, column-major.
     pub(crate) xn: Vec<f64>,
-    /// `A_t^-1 H_t^T`, tissue reduced DOFs x rows, column-major.
-    pub(crate) xt: Vec<f64>,
+    /// `Y_t = L_t^-1 P_t H_t^T` (the forward half of `A_t^-1 H_t^T`, with the tissue factorisation
+    /// `A_t = P_t^T L_t L_t^T P_t`), tissue reduced DOFs x rows, column-major.
+    pub(crate) yt: Vec<f64>,
+    /// `G_t = H_t A_t^-1 H_t^T = Y_t^T Y_t` (m/(N s) per unit impulse, before the `h^2`), rows x rows.
+    pub(crate) gt: DMatrix<f64>,
     /// Compliance (m/N), the series compliance included.
     pub(crate) w: DMatrix<f64>,
     /// Series compliance added to every diagonal entry of `w` (m/N).

@@ -117,20 +117,17 @@ impl Insertion {
             }
             if let Some(entry) = self.entry_block() {
                 let tets = self.tissue.mesh().tets();
-                let nt = self.tissue.dof_count();
                 let b = &w.blocks[entry];
-                let nodes = tets[b.material.tet];
-                // E X_t column c: the entry point's displacement per unit row force.
+                // E A_t^-1 H_t^T column c: the entry point's displacement per unit row impulse.
+                // The entry block's rows are f_k^T E with the orthonormal frame f_k, so this is
+                // sum_k f_k G_t[(r0 + k, c)].
+                let r0: usize = w.blocks[..entry].iter().map(|b| b.law.rows()).sum();
                 let ex = |c: usize| -> Vector3<f64> {
-                    let mut v = Vector3::zeros();
-                    for (k, &n) in nodes.iter().enumerate() {
-                        if let Some(dof) = self.tissue.dof_of_node(n) {
-                            for i in 0..3 {
-                                v[i] += b.material.weights[k] * w.xt[c * nt + dof + i];
-                            }
-                        }
-                    }
-                    v
+                    b.frame
+                        .iter()
+                        .enumerate()
+                        .map(|(k, f)| f * w.gt[(r0 + k, c)])
+                        .sum()
                 };
                 let mut final0 = b.material.position(tets, self.tissue.predicted_positions());
                 for (c, &l) in w.lambda0.iter().enumerate() {

@@ -12,6 +12,7 @@
 
 use std::time::Instant;
 
+use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::{DMatrix, SVector, Vector3};
 
 use super::frame::frame_around;
@@ -172,7 +173,7 @@ impl Insertion {
         Ok(())
     }
 
-    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, `X_t = A_t^-1 H_t^T` and `W`.
+    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, `Y_t = L_t^-1 P_t H_t^T`, `G_t = Y_t^T Y_t` and `W`.
     fn build_compliance(&mut self, dt: f64) -> Result<()> {
         let w = &mut self.work;
         w.laws.clear();
@@ -216,18 +217,31 @@ impl Insertion {
             self.needle
                 .solve_with_factor(&w.needle_scratch, &mut w.xn[r * nn..(r + 1) * nn])?;
         }
-        w.xt.clear();
-        w.xt.resize(nt * m, 0.0);
+        // Tissue: H_t A_t^-1 H_t^T = Y^T Y with Y = L^-1 P H_t^T, one forward solve (no backward
+        // solve) and a dense Gram product.
+        w.yt.clear();
+        w.yt.resize(nt * m, 0.0);
         for (r, row) in w.tissue_rows.iter().enumerate() {
-            row.scatter(1.0, &mut w.xt[r * nt..(r + 1) * nt]);
+            row.scatter(1.0, &mut w.yt[r * nt..(r + 1) * nt]);
         }
-        self.tissue.solve_columns_with_factor(&mut w.xt, m)?;
+        self.tissue.forward_columns_with_factor(&mut w.yt, m)?;
+        w.gt = DMatrix::zeros(m, m);
+        if m > 0 {
+            let y = MatRef::from_column_major_slice(&w.yt, nt, m);
+            faer::linalg::matmul::matmul(
+                MatMut::from_column_major_slice_mut(w.gt.as_mut_slice(), m, m),
+                Accum::Replace,
+                y.transpose(),
+                y,
+                1.0,
+                Par::Seq,
+            );
+        }
         let h2 = dt * dt;
         w.w = DMatrix::zeros(m, m);
         for c in 0..m {
             for r in 0..m {
-                let v = w.needle_rows[r].dot_column(&w.xn, nn, c)
-                    + w.tissue_rows[r].dot_column(&w.xt, nt, c);
+                let v = w.needle_rows[r].dot_column(&w.xn, nn, c) + w.gt[(r, c)];
                 w.w[(r, c)] = h2 * v;
             }
         }

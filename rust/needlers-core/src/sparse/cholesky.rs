@@ -3,10 +3,13 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymmetricOrdering,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
+use faer::sparse::linalg::triangular_solve;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
@@ -39,6 +42,8 @@ pub struct SparseCholesky {
     solve_mem: MemBuffer,
     /// Columns the solve workspace is sized for (grown on demand by multi-column solves).
     solve_columns: usize,
+    /// Scratch for permuted right-hand sides of the half solves (grown on demand).
+    permuted: Vec<f64>,
     factorized: bool,
 }
 
@@ -91,6 +96,7 @@ impl SparseCholesky {
             factor_mem: alloc(factor_req)?,
             solve_mem: alloc(solve_req)?,
             solve_columns: 1,
+            permuted: Vec::new(),
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -192,6 +198,19 @@ impl SparseCholesky {
         if columns == 0 {
             return Ok(());
         }
+        self.reserve_columns(columns)?;
+        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, columns),
+            Par::Seq,
+            MemStack::new(&mut self.solve_mem),
+        );
+        Ok(())
+    }
+
+    /// Grows the solve workspace to `columns` right-hand sides.
+    fn reserve_columns(&mut self, columns: usize) -> Result<()> {
         if columns > self.solve_columns {
             let req = self
                 .symbolic
@@ -201,13 +220,109 @@ impl SparseCholesky {
             })?;
             self.solve_columns = columns;
         }
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, columns),
-            Par::Seq,
-            MemStack::new(&mut self.solve_mem),
-        );
+        Ok(())
+    }
+
+    fn check_half_solve(&self, len: usize, columns: usize) -> Result<()> {
+        if !self.factorized {
+            return Err(NeedlersError::Solver(
+                "no valid factorisation: factorize a matrix first".into(),
+            ));
+        }
+        let n = self.dim();
+        if len != n * columns {
+            return Err(NeedlersError::invalid(
+                "rhs.len()",
+                len,
+                &format!("dim * columns = {n} * {columns}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The first half of a solve for `columns` column-major right-hand sides: `B <- L^-1 P B`,
+    /// where `A = P^T L L^T P` (`P` the fill-reducing permutation). With `Y = L^-1 P B`,
+    /// `B^T A^-1 B = Y^T Y` (a Gram matrix, no backward solve) and `A^-1 B z` is
+    /// [`SparseCholesky::backward_in_place`] of `Y z`.
+    pub fn forward_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
+        self.check_half_solve(rhs.len(), columns)?;
+        if columns == 0 {
+            return Ok(());
+        }
+        self.reserve_columns(columns)?;
+        let n = self.dim();
+        self.permuted.resize(n * columns, 0.0);
+        match self.symbolic.perm() {
+            Some(perm) => {
+                let fwd = perm.arrays().0;
+                for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
+                    for (xi, &f) in x.iter_mut().zip(fwd) {
+                        *xi = b[f];
+                    }
+                }
+            }
+            None => self.permuted.copy_from_slice(rhs),
+        }
+        let x = MatMut::from_column_major_slice_mut(&mut self.permuted, n, columns);
+        let stack = MemStack::new(&mut self.solve_mem);
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(symbolic) => {
+                SupernodalLltRef::new(symbolic, &self.l_values).l_solve_with_conj(
+                    Conj::No,
+                    x,
+                    Par::Seq,
+                    stack,
+                );
+            }
+            SymbolicCholeskyRaw::Simplicial(symbolic) => {
+                let l = SimplicialLltRef::new(symbolic, &self.l_values);
+                let l = SparseColMatRef::new(symbolic.factor(), l.values());
+                triangular_solve::solve_lower_triangular_in_place(l, Conj::No, x, Par::Seq);
+            }
+        }
+        rhs.copy_from_slice(&self.permuted);
+        Ok(())
+    }
+
+    /// The second half of a solve for one right-hand side in factor space: `y <- P^T L^-T y`, so
+    /// that `backward_in_place(forward(b)) = A^-1 b`.
+    pub fn backward_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
+        self.check_half_solve(rhs.len(), 1)?;
+        let n = self.dim();
+        self.permuted.resize(n.max(self.permuted.len()), 0.0);
+        let x = &mut self.permuted[..n];
+        x.copy_from_slice(rhs);
+        let xm = MatMut::from_column_major_slice_mut(x, n, 1);
+        let stack = MemStack::new(&mut self.solve_mem);
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(symbolic) => {
+                SupernodalLltRef::new(symbolic, &self.l_values).l_transpose_solve_with_conj(
+                    Conj::No,
+                    xm,
+                    Par::Seq,
+                    stack,
+                );
+            }
+            SymbolicCholeskyRaw::Simplicial(symbolic) => {
+                let l = SimplicialLltRef::new(symbolic, &self.l_values);
+                let l = SparseColMatRef::new(symbolic.factor(), l.values());
+                triangular_solve::solve_lower_triangular_transpose_in_place(
+                    l,
+                    Conj::No,
+                    xm,
+                    Par::Seq,
+                );
+            }
+        }
+        match self.symbolic.perm() {
+            Some(perm) => {
+                let inv = perm.arrays().1;
+                for (r, &i) in rhs.iter_mut().zip(inv) {
+                    *r = x[i];
+                }
+            }
+            None => rhs.copy_from_slice(x),
+        }
         Ok(())
     }
 }

@@ -222,6 +222,32 @@ impl Tissue {
         self.system.cholesky.solve_columns_in_place(rhs, columns)
     }
 
+    /// Phase (c), first half of a solve for many right-hand sides: `rhs` (`columns` reduced-DOF
+    /// vectors, column-major) is overwritten with `Y = L^-1 P rhs`, where `A = P^T L L^T P` is the
+    /// current factorisation. Then `rhs^T A^-1 rhs = Y^T Y` (for the constraint compliance, without
+    /// the backward solve) and `A^-1 rhs z = ` [`Tissue::backward_with_factor`]`(Y z)`.
+    pub fn forward_columns_with_factor(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "forward_columns_with_factor needs the factorisation of a step: call assemble_step first"
+                    .into(),
+            ));
+        }
+        self.system.cholesky.forward_columns_in_place(rhs, columns)
+    }
+
+    /// Phase (c), second half of a solve: `y <- P^T L^-T y` for one vector `y` in the factor space
+    /// of [`Tissue::forward_columns_with_factor`], giving `A^-1 b` for `y = L^-1 P b`.
+    pub fn backward_with_factor(&mut self, y: &mut [f64]) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "backward_with_factor needs the factorisation of a step: call assemble_step first"
+                    .into(),
+            ));
+        }
+        self.system.cholesky.backward_in_place(y)
+    }
+
     /// Phase (d): adds `correction` (reduced DOFs; a velocity change in m/s in dynamic mode, a
     /// displacement in m in quasi-static mode) to the solved increment and updates the predicted
     /// state. May be called several times before [`Tissue::commit`].
