@@ -25,6 +25,9 @@ pub struct TetElement {
     /// Stiffness blocks `K_ij` (N/m): `stiffness[i][j]` couples node `i`'s force to node `j`'s
     /// displacement.
     pub stiffness: [[Matrix3<f64>; 4]; 4],
+    /// Lamé parameters times the rest volume, `(lambda V, mu V)` (N m): for the isotropic
+    /// material `K_ij = lambda V b_i b_j^T + mu V (b_j b_i^T + (b_i . b_j) I)`.
+    pub lame_volume: (f64, f64),
 }
 
 impl TetElement {
@@ -62,6 +65,7 @@ impl TetElement {
                 stiffness[i][j] = k.fixed_view::<3, 3>(3 * i, 3 * j).into_owned();
             }
         }
+        let (lambda, mu) = material.lame();
         Some(TetElement {
             nodes,
             rest,
@@ -69,6 +73,7 @@ impl TetElement {
             gradients,
             volume,
             stiffness,
+            lame_volume: (lambda * volume, mu * volume),
         })
     }
 
@@ -95,12 +100,43 @@ impl TetElement {
         super::polar::polar_rotation_near(&self.deformation_gradient(x), guess)
     }
 
+    /// Rotated shape-function gradients `R b_i` (1/m).
+    pub fn rotated_gradients(&self, r: &Matrix3<f64>) -> [Vector3<f64>; 4] {
+        self.gradients.map(|b| r * b)
+    }
+
+    /// Block `(i, j)` of the rotated stiffness `R K_e R^T` (N/m) times `scale`, from the rotated
+    /// gradients `g = R b` ([`TetElement::rotated_gradients`]): `scale (lambda V g_i g_j^T +
+    /// mu V (g_j g_i^T + (g_i . g_j) I))`, the isotropic closed form of `R K_ij R^T` (about 20
+    /// flops instead of two 3x3 products).
+    #[inline]
+    pub fn rotated_stiffness_block(
+        &self,
+        g: &[Vector3<f64>; 4],
+        i: usize,
+        j: usize,
+        scale: f64,
+    ) -> Matrix3<f64> {
+        let (lv, mv) = (scale * self.lame_volume.0, scale * self.lame_volume.1);
+        let (gi, gj) = (g[i], g[j]);
+        let mut k = (lv * gi) * gj.transpose() + (mv * gj) * gi.transpose();
+        let d = mv * gi.dot(&gj);
+        for c in 0..3 {
+            k[(c, c)] += d;
+        }
+        k
+    }
+
     /// Adds the element's contribution `-R K_e (R^T (x_e + c v_e) - X_e)` (N) to `out` (indexed by
     /// global node).
     ///
     /// With `c = 0` this is the co-rotational internal force `f_e = -R K_e (R^T x_e - X_e)`; with
     /// `R = I` the linear one `-K_e (x_e - X_e)`. A non-zero `c` (s) folds the damping/stiffness
     /// term `-c R K_e R^T v_e` of the implicit step into the same pass.
+    ///
+    /// Computed through the stress of the isotropic material: with the local displacements
+    /// `u_j = R^T (x_j + c v_j) - X_j` and their gradient `G = sum_j u_j b_j^T`,
+    /// `sum_j K_ij u_j = V sigma b_i`, `sigma = lambda tr(G) I + mu (G + G^T)`.
     pub fn add_force(
         &self,
         r: &Matrix3<f64>,
@@ -109,21 +145,26 @@ impl TetElement {
         v: &[Vector3<f64>],
         out: &mut [Vector3<f64>],
     ) {
-        let mut local = [Vector3::zeros(); 4];
+        let mut grad = Matrix3::zeros();
         for j in 0..4 {
             let n = self.nodes[j];
             let mut p = x[n];
             if c != 0.0 {
                 p += c * v[n];
             }
-            local[j] = r.tr_mul(&p) - self.rest[j];
+            let u = r.tr_mul(&p) - self.rest[j];
+            grad += u * self.gradients[j].transpose();
         }
+        let (lv, mv) = self.lame_volume;
+        let mut stress = (grad + grad.transpose()) * mv;
+        let t = lv * grad.trace();
+        for k in 0..3 {
+            stress[(k, k)] += t;
+        }
+        // Rotated back: -R (V sigma) b_i = -(R V sigma) b_i.
+        let rs = r * stress;
         for i in 0..4 {
-            let mut f = Vector3::zeros();
-            for j in 0..4 {
-                f += self.stiffness[i][j] * local[j];
-            }
-            out[self.nodes[i]] -= r * f;
+            out[self.nodes[i]] -= rs * self.gradients[i];
         }
     }
 

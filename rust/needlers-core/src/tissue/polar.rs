@@ -25,10 +25,14 @@ pub fn polar_rotation(f: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     Some(r)
 }
 
-/// Angle (rad) of the last Newton update below which the warm-started iteration stops. The
-/// iteration converges quadratically, so the rotation it returns is within about the square of
-/// this (1e-20 rad), i.e. at round-off, of the fixed point.
-const WARM_TOLERANCE_RAD: f64 = 1e-10;
+/// Angle (rad) of a Newton update below which the warm-started iteration stops after applying
+/// it. The iteration converges quadratically (the error after an update of angle `a` is about
+/// `a^2`), so the rotation it returns is within about 1e-14 rad of the fixed point. A rotation
+/// error `e` changes `R^T F - I` by a skew part of size `e`, which cancels in the symmetric strain,
+/// and a symmetric part of size `e x strain`: the stress changes by about `1e-14 E x strain` and
+/// the forces and the rotated stiffness by a relative 1e-14, at the level of round-off.
+/// In an insertion the first update is typically 1e-9..1e-6 rad, so one iteration usually suffices.
+const WARM_TOLERANCE_RAD: f64 = 1e-7;
 /// Iterations of the warm-started method before falling back to the SVD.
 const WARM_MAX_ITERATIONS: usize = 20;
 /// Largest accepted Newton update (rad): a larger one means the guess is far from the polar
@@ -47,8 +51,8 @@ const WARM_MAX_UPDATE_RAD: f64 = 0.5;
 /// converges quadratically instead of by a factor of about 3 per iteration near `S = I`. The
 /// update is applied as the unit quaternion `(1, w / 2)` normalised (a rotation by
 /// `2 atan(|w| / 2)`, which agrees with `|w|` to third order, so convergence stays quadratic and
-/// no trigonometric function is evaluated). Per-step changes are small, so it converges in two or
-/// three cheap iterations instead of an SVD. Inverted or flat elements (`det F <= 0`), a large or
+/// no trigonometric function is evaluated). Per-step changes are small, so it converges in one or
+/// two cheap iterations instead of an SVD. Inverted or flat elements (`det F <= 0`), a large or
 /// non-finite update, non-convergence or a stationary point that is not the polar rotation fall
 /// back to [`polar_rotation`]. `guess` is updated to the result.
 pub fn polar_rotation_near(

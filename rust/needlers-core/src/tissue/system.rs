@@ -130,12 +130,13 @@ impl ReducedSystem {
     ) {
         self.values.fill(0.0);
         for ((e, r), slots) in elements.iter().zip(rotations).zip(&self.block_slots) {
+            let g = e.rotated_gradients(r);
             for a in 0..4 {
                 for b in 0..4 {
                     if slots[a][b][0] == NO_SLOT {
                         continue;
                     }
-                    let block = r * e.stiffness[a][b] * r.transpose() * c_k;
+                    let block = e.rotated_stiffness_block(&g, a, b, c_k);
                     for c in 0..3 {
                         let r0 = if a == b { c } else { 0 };
                         let s = slots[a][b][c];
