@@ -2,13 +2,13 @@
 //! and a full backward-Euler step on the default foam block (100 x 100 x 140 mm, bottom and sides
 //! fixed, 0.3 N at the top centre, dt = 0.01 s, Rayleigh 0.1 / 0.1). Prints medians in ms.
 //!
-//! Run: `cargo bench -p needlers-core --bench tissue`.
+//! Run: `cargo bench -p needlers-core --bench tissue`; `NEEDLERS_BENCH_MAX_NODES` skips larger meshes.
 
 use std::time::Instant;
 
 use nalgebra::Vector3;
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
-use needlers_core::sparse::FactorKind;
+use needlers_core::sparse::{FactorKind, FactorOrdering};
 use needlers_core::tissue::{Material, Rayleigh, StepTimings, Tissue};
 use needlers_core::Result;
 
@@ -33,7 +33,7 @@ fn container(mesh: &TetMesh) -> Vec<usize> {
     fixed
 }
 
-fn run(cells: [usize; 3], kind: FactorKind, steps: usize) -> Result<()> {
+fn run(cells: [usize; 3], kind: FactorKind, ordering: FactorOrdering, steps: usize) -> Result<()> {
     let mesh = box_mesh([0.1, 0.1, 0.14], cells)?;
     let (nodes, tets) = (mesh.node_count(), mesh.tet_count());
     let fixed = container(&mesh);
@@ -46,7 +46,8 @@ fn run(cells: [usize; 3], kind: FactorKind, steps: usize) -> Result<()> {
         stiffness: 0.1,
     };
     let t = Instant::now();
-    let mut tissue = Tissue::with_factor_kind(mesh, Material::default(), &fixed, rayleigh, kind)?;
+    let mut tissue =
+        Tissue::with_factorization(mesh, Material::default(), &fixed, rayleigh, kind, ordering)?;
     let setup_ms = 1e3 * t.elapsed().as_secs_f64();
     let mut timings: Vec<StepTimings> = Vec::with_capacity(steps);
     let mut totals = Vec::with_capacity(steps);
@@ -59,11 +60,15 @@ fn run(cells: [usize; 3], kind: FactorKind, steps: usize) -> Result<()> {
     let med = |f: fn(&StepTimings) -> f64| median(timings.iter().map(|t| 1e3 * f(t)).collect());
     let (a_nnz, l_nnz) = tissue.matrix_nnz();
     println!(
-        "{:>6} {:>6} {:>6} {:>11} {:>8} {:>9} {:>8.1} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.3} {:>8.2}",
+        "{:>6} {:>6} {:>6} {:>11} {:>5} {:>8} {:>9} {:>8.1} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.3} {:>8.2}",
         nodes,
         tets,
         tissue.dof_count(),
         format!("{kind:?}{}", if tissue.is_supernodal() { "/sn" } else { "/simp" }),
+        match ordering {
+            FactorOrdering::Amd => "AMD",
+            FactorOrdering::NestedDissection => "ND",
+        },
         a_nnz,
         l_nnz,
         setup_ms,
@@ -79,11 +84,12 @@ fn run(cells: [usize; 3], kind: FactorKind, steps: usize) -> Result<()> {
 
 fn main() -> Result<()> {
     println!(
-        "{:>6} {:>6} {:>6} {:>11} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "{:>6} {:>6} {:>6} {:>11} {:>5} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
         "nodes",
         "tets",
         "dofs",
         "cholesky",
+        "order",
         "nnz(A)",
         "nnz(L)",
         "setup",
@@ -95,18 +101,28 @@ fn main() -> Result<()> {
         "step"
     );
     println!("(times in ms; step columns are medians over repeated steps)");
+    let max_nodes = std::env::var("NEEDLERS_BENCH_MAX_NODES")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(usize::MAX);
     for (cells, steps) in [
         ([7, 7, 9], 21),
+        ([8, 8, 12], 21),
         ([10, 10, 14], 15),
         ([14, 14, 19], 9),
+        ([16, 16, 18], 7),
         ([20, 20, 24], 5),
     ] {
-        for kind in [
-            FactorKind::Auto,
-            FactorKind::Simplicial,
-            FactorKind::Supernodal,
+        if (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) > max_nodes {
+            continue;
+        }
+        for (kind, ordering) in [
+            (FactorKind::Auto, FactorOrdering::NestedDissection),
+            (FactorKind::Auto, FactorOrdering::Amd),
+            (FactorKind::Simplicial, FactorOrdering::NestedDissection),
+            (FactorKind::Supernodal, FactorOrdering::NestedDissection),
         ] {
-            run(cells, kind, steps)?;
+            run(cells, kind, ordering, steps)?;
         }
     }
     Ok(())

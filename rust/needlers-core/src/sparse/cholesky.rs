@@ -3,6 +3,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
@@ -59,8 +60,18 @@ impl std::fmt::Debug for SparseCholesky {
 }
 
 impl SparseCholesky {
-    /// Symbolic analysis of the lower-triangular `pattern`.
+    /// Symbolic analysis of the lower-triangular `pattern` with faer's AMD ordering.
     pub fn new(pattern: &BlockPattern, kind: FactorKind) -> Result<SparseCholesky> {
+        SparseCholesky::with_ordering(pattern, kind, None)
+    }
+
+    /// As [`SparseCholesky::new`] with the fill-reducing permutation `order` (`order[k]` is the
+    /// row/column eliminated `k`-th; a permutation of `0..dim`), or AMD for `None`.
+    pub fn with_ordering(
+        pattern: &BlockPattern,
+        kind: FactorKind,
+        order: Option<&[usize]>,
+    ) -> Result<SparseCholesky> {
         let n = pattern.dim();
         let symbolic_pattern = SymbolicSparseColMat::new_checked(
             n,
@@ -77,13 +88,19 @@ impl SparseCholesky {
             },
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(
-            symbolic_pattern.as_ref(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            params,
-        )
-        .map_err(|e| NeedlersError::Solver(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        let inverse = match order {
+            Some(fwd) => Some(inverse_permutation(fwd, n)?),
+            None => None,
+        };
+        let ordering = match (order, &inverse) {
+            (Some(fwd), Some(inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
+            _ => SymmetricOrdering::Amd,
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(symbolic_pattern.as_ref(), Side::Lower, ordering, params)
+                .map_err(|e| {
+                NeedlersError::Solver(format!("symbolic Cholesky analysis failed: {e:?}"))
+            })?;
         let factor_req =
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
         let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
@@ -325,4 +342,27 @@ impl SparseCholesky {
         }
         Ok(())
     }
+}
+
+/// The inverse of the permutation `fwd` of `0..n`, or an error naming what is wrong with it.
+fn inverse_permutation(fwd: &[usize], n: usize) -> Result<Vec<usize>> {
+    if fwd.len() != n {
+        return Err(NeedlersError::invalid(
+            "order.len()",
+            fwd.len(),
+            &format!("the matrix dimension {n}"),
+        ));
+    }
+    let mut inv = vec![usize::MAX; n];
+    for (k, &i) in fwd.iter().enumerate() {
+        if i >= n || inv[i] != usize::MAX {
+            return Err(NeedlersError::invalid(
+                &format!("order[{k}]"),
+                i,
+                &format!("a permutation of 0..{n} (each index once)"),
+            ));
+        }
+        inv[i] = k;
+    }
+    Ok(inv)
 }

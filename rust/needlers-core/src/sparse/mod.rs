@@ -2,7 +2,9 @@
 //! Cholesky factorisation whose symbolic analysis is reused across numeric refactorisations.
 
 mod cholesky;
+mod ordering;
 mod pattern;
 
 pub use cholesky::{FactorKind, SparseCholesky};
+pub use ordering::{nested_dissection, FactorOrdering};
 pub use pattern::BlockPattern;

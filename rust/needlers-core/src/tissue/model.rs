@@ -8,7 +8,7 @@ use super::material::{Material, Rayleigh};
 use super::system::{DofMap, ReducedSystem};
 use crate::error::{NeedlersError, Result};
 use crate::mesh::{signed_volume, TetMesh};
-use crate::sparse::FactorKind;
+use crate::sparse::{FactorKind, FactorOrdering};
 
 /// A deformable body of co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, method
 /// "polar") with lumped mass and Rayleigh damping.
@@ -60,6 +60,25 @@ impl Tissue {
         rayleigh: Rayleigh,
         kind: FactorKind,
     ) -> Result<Tissue> {
+        Tissue::with_factorization(
+            mesh,
+            material,
+            fixed,
+            rayleigh,
+            kind,
+            FactorOrdering::default(),
+        )
+    }
+
+    /// As [`Tissue::new`], choosing the sparse Cholesky kernel and its fill-reducing ordering.
+    pub fn with_factorization(
+        mesh: TetMesh,
+        material: Material,
+        fixed: &[usize],
+        rayleigh: Rayleigh,
+        kind: FactorKind,
+        ordering: FactorOrdering,
+    ) -> Result<Tissue> {
         material.validate()?;
         rayleigh.validate()?;
         let n = mesh.node_count();
@@ -101,7 +120,7 @@ impl Tissue {
             elements.push(element);
         }
         let dofs = DofMap::new(&is_fixed);
-        let system = ReducedSystem::new(&elements, &dofs, kind)?;
+        let system = ReducedSystem::new(&elements, &dofs, kind, ordering)?;
         let x = mesh.nodes().to_vec();
         Ok(Tissue {
             rotations: vec![Matrix3::identity(); elements.len()],

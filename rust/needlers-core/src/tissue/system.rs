@@ -6,7 +6,7 @@ use nalgebra::Matrix3;
 
 use super::element::TetElement;
 use crate::error::Result;
-use crate::sparse::{BlockPattern, FactorKind, SparseCholesky};
+use crate::sparse::{nested_dissection, BlockPattern, FactorKind, FactorOrdering, SparseCholesky};
 
 /// Marks a block of an element that is not stored (fixed node, or upper triangle).
 const NO_SLOT: usize = usize::MAX;
@@ -71,8 +71,15 @@ pub struct ReducedSystem {
 }
 
 impl ReducedSystem {
-    /// Computes the pattern, slot maps and symbolic factorisation for `elements` over `dofs`.
-    pub fn new(elements: &[TetElement], dofs: &DofMap, kind: FactorKind) -> Result<ReducedSystem> {
+    /// Computes the pattern, slot maps and symbolic factorisation for `elements` over `dofs`, with
+    /// the fill-reducing `ordering` (nested dissection from the elements' rest coordinates, or
+    /// AMD).
+    pub fn new(
+        elements: &[TetElement],
+        dofs: &DofMap,
+        kind: FactorKind,
+        ordering: FactorOrdering,
+    ) -> Result<ReducedSystem> {
         let reduced = |n: usize| dofs.dof_of_node(n).map(|d| d / 3);
         let groups: Vec<Vec<usize>> = elements
             .iter()
@@ -102,7 +109,13 @@ impl ReducedSystem {
         let diag_slots = (0..pattern.dim())
             .map(|d| pattern.slot(d, d).unwrap_or(NO_SLOT))
             .collect();
-        let cholesky = SparseCholesky::new(&pattern, kind)?;
+        let order = match ordering {
+            FactorOrdering::Amd => None,
+            FactorOrdering::NestedDissection => {
+                Some(node_dissection_order(elements, dofs, &groups))
+            }
+        };
+        let cholesky = SparseCholesky::with_ordering(&pattern, kind, order.as_deref())?;
         Ok(ReducedSystem {
             values: vec![0.0; pattern.nnz()],
             pattern,
@@ -183,4 +196,36 @@ impl ReducedSystem {
             }
         }
     }
+}
+
+/// Scalar elimination order from a nested dissection of the free nodes (rest coordinates, element
+/// adjacency); each node's three DOFs stay together.
+fn node_dissection_order(
+    elements: &[TetElement],
+    dofs: &DofMap,
+    groups: &[Vec<usize>],
+) -> Vec<usize> {
+    let n = dofs.free_nodes().len();
+    let mut coords = vec![nalgebra::Vector3::zeros(); n];
+    for e in elements {
+        for (k, &node) in e.nodes.iter().enumerate() {
+            if let Some(d) = dofs.dof_of_node(node) {
+                coords[d / 3] = e.rest[k];
+            }
+        }
+    }
+    let mut neighbours = vec![Vec::new(); n];
+    for g in groups {
+        for &a in g {
+            neighbours[a].extend(g.iter().copied().filter(|&b| b != a));
+        }
+    }
+    for list in &mut neighbours {
+        list.sort_unstable();
+        list.dedup();
+    }
+    nested_dissection(&coords, &neighbours)
+        .into_iter()
+        .flat_map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
+        .collect()
 }
