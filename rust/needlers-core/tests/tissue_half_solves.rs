@@ -1,9 +1,10 @@
 //! The two halves of a tissue solve: the Gram matrix of the forward half equals `B^T A^-1 B`
-//! from full solves, and backward(forward(b)) is the full solve, for both Cholesky kernels.
+//! from full solves, the sparse forward solve with its per-supernode Gram product agrees with the
+//! dense one, and backward(forward(b)) is the full solve, for both Cholesky kernels and orderings.
 
 use nalgebra::{DMatrix, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace};
-use needlers_core::sparse::FactorKind;
+use needlers_core::sparse::{FactorKind, FactorOrdering};
 use needlers_core::tissue::{Material, Rayleigh, Tissue};
 
 /// Seeded xorshift generator: uniform samples in [-1, 1).
@@ -19,14 +20,24 @@ impl Rng {
 
 /// A container-fixed foam block, deformed a little and assembled for one dynamic step.
 fn assembled(kind: FactorKind) -> Tissue {
+    assembled_with(kind, FactorOrdering::default())
+}
+
+fn assembled_with(kind: FactorKind, ordering: FactorOrdering) -> Tissue {
     let mesh = box_mesh([0.1, 0.1, 0.14], [4, 4, 5]).unwrap();
     let mut fixed = Vec::new();
     for face in [BoxFace::ZMax, BoxFace::XMin, BoxFace::XMax] {
         fixed.extend(mesh.nodes_on_face(face, 1e-9));
     }
-    let mut tissue =
-        Tissue::with_factor_kind(mesh, Material::default(), &fixed, Rayleigh::default(), kind)
-            .unwrap();
+    let mut tissue = Tissue::with_factorization(
+        mesh,
+        Material::default(),
+        &fixed,
+        Rayleigh::default(),
+        kind,
+        ordering,
+    )
+    .unwrap();
     let mut rng = Rng(0x1234_5678_9abc_def1);
     let x: Vec<Vector3<f64>> = tissue
         .positions()
@@ -95,5 +106,62 @@ fn backward_of_forward_is_the_full_solve() {
         // Wrong lengths are reported, not panicked on.
         assert!(tissue.backward_with_factor(&mut half[..n - 1]).is_err());
         assert!(tissue.forward_columns_with_factor(&mut half, 2).is_err());
+    }
+}
+
+#[test]
+fn sparse_forward_gram_matches_the_dense_forward_solve() {
+    for kind in [FactorKind::Supernodal, FactorKind::Simplicial] {
+        for ordering in [FactorOrdering::NestedDissection, FactorOrdering::Amd] {
+            let mut tissue = assembled_with(kind, ordering);
+            let n = tissue.dof_count();
+            let m = 25;
+            let mut rng = Rng(0x3141_5926_5358_9793);
+            let b = sparse_columns(n, m, &mut rng);
+            // CSC of b, one column with no entries at all.
+            let (mut ptr, mut idx, mut val) = (vec![0], Vec::new(), Vec::new());
+            for c in 0..m {
+                if c != 7 {
+                    for i in 0..n {
+                        if b[c * n + i] != 0.0 {
+                            idx.push(i);
+                            val.push(b[c * n + i]);
+                        }
+                    }
+                }
+                ptr.push(idx.len());
+            }
+            let mut dense = b.clone();
+            dense[7 * n..8 * n].fill(0.0);
+            let mut x = dense.clone();
+            tissue.solve_columns_with_factor(&mut x, m).unwrap();
+            let full = DMatrix::from_column_slice(n, m, &dense).transpose()
+                * DMatrix::from_column_slice(n, m, &x);
+            let mut y_dense = dense.clone();
+            tissue.forward_columns_with_factor(&mut y_dense, m).unwrap();
+            let mut y = vec![1.0; n * m];
+            let mut gram = vec![0.0; m * m];
+            tissue
+                .forward_gram_with_factor(&ptr, &idx, &val, &mut y, &mut gram)
+                .unwrap();
+            let y_scale = max_abs(y_dense.iter().copied());
+            let y_err = max_abs(y.iter().zip(&y_dense).map(|(a, b)| a - b)) / y_scale;
+            assert!(
+                y_err < 1e-12,
+                "{kind:?} {ordering:?}: Y differs by {y_err:e}"
+            );
+            let scale = max_abs(full.iter().copied());
+            let g_err = max_abs(gram.iter().zip(full.iter()).map(|(a, b)| a - b)) / scale;
+            assert!(
+                g_err < 1e-12,
+                "{kind:?} {ordering:?}: gram differs by {g_err:e}"
+            );
+            assert!(gram[7 * m..8 * m].iter().all(|&v| v == 0.0));
+            // Malformed input is an error.
+            let bad_ptr: Vec<usize> = ptr.iter().map(|&p| p + 1).collect();
+            assert!(tissue
+                .forward_gram_with_factor(&bad_ptr, &idx, &val, &mut y, &mut gram)
+                .is_err());
+        }
     }
 }

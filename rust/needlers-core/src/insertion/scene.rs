@@ -54,6 +54,10 @@ pub(crate) struct StepWork {
     pub(crate) yt: Vec<f64>,
     /// `G_t = H_t A_t^-1 H_t^T = Y_t^T Y_t` (m/(N s) per unit impulse, before the `h^2`), rows x rows.
     pub(crate) gt: DMatrix<f64>,
+    /// `H_t^T` in CSC form (one column per row), the input of the sparse forward solve.
+    pub(crate) rows_ptr: Vec<usize>,
+    pub(crate) rows_idx: Vec<usize>,
+    pub(crate) rows_val: Vec<f64>,
     /// Compliance (m/N), the series compliance included.
     pub(crate) w: DMatrix<f64>,
     /// Series compliance added to every diagonal entry of `w` (m/N).

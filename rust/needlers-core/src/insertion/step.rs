@@ -12,7 +12,6 @@
 
 use std::time::Instant;
 
-use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::{DMatrix, SVector, Vector3};
 
 use super::frame::frame_around;
@@ -217,26 +216,28 @@ impl Insertion {
             self.needle
                 .solve_with_factor(&w.needle_scratch, &mut w.xn[r * nn..(r + 1) * nn])?;
         }
-        // Tissue: H_t A_t^-1 H_t^T = Y^T Y with Y = L^-1 P H_t^T, one forward solve (no backward
-        // solve) and a dense Gram product.
-        w.yt.clear();
+        // Tissue: H_t A_t^-1 H_t^T = Y^T Y with Y = L^-1 P H_t^T: a forward solve restricted to
+        // the supernodes each row reaches (no backward solve) and the Gram product per supernode.
+        w.rows_ptr.clear();
+        w.rows_idx.clear();
+        w.rows_val.clear();
+        w.rows_ptr.push(0);
+        for row in &w.tissue_rows {
+            for (i, v) in row.entries() {
+                w.rows_idx.push(i);
+                w.rows_val.push(v);
+            }
+            w.rows_ptr.push(w.rows_idx.len());
+        }
         w.yt.resize(nt * m, 0.0);
-        for (r, row) in w.tissue_rows.iter().enumerate() {
-            row.scatter(1.0, &mut w.yt[r * nt..(r + 1) * nt]);
-        }
-        self.tissue.forward_columns_with_factor(&mut w.yt, m)?;
         w.gt = DMatrix::zeros(m, m);
-        if m > 0 {
-            let y = MatRef::from_column_major_slice(&w.yt, nt, m);
-            faer::linalg::matmul::matmul(
-                MatMut::from_column_major_slice_mut(w.gt.as_mut_slice(), m, m),
-                Accum::Replace,
-                y.transpose(),
-                y,
-                1.0,
-                Par::Seq,
-            );
-        }
+        self.tissue.forward_gram_with_factor(
+            &w.rows_ptr,
+            &w.rows_idx,
+            &w.rows_val,
+            &mut w.yt,
+            w.gt.as_mut_slice(),
+        )?;
         let h2 = dt * dt;
         w.w = DMatrix::zeros(m, m);
         for c in 0..m {

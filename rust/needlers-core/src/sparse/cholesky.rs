@@ -15,6 +15,8 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
+mod gram;
+
 use super::pattern::BlockPattern;
 use crate::error::{NeedlersError, Result};
 
@@ -45,6 +47,8 @@ pub struct SparseCholesky {
     solve_columns: usize,
     /// Scratch for permuted right-hand sides of the half solves (grown on demand).
     permuted: Vec<f64>,
+    /// Buffers of the sparse forward solve and Gram product.
+    gram_work: gram::GramWork,
     factorized: bool,
 }
 
@@ -114,6 +118,7 @@ impl SparseCholesky {
             solve_mem: alloc(solve_req)?,
             solve_columns: 1,
             permuted: Vec::new(),
+            gram_work: gram::GramWork::default(),
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -280,7 +285,19 @@ impl SparseCholesky {
             }
             None => self.permuted.copy_from_slice(rhs),
         }
-        let x = MatMut::from_column_major_slice_mut(&mut self.permuted, n, columns);
+        let mut x = std::mem::take(&mut self.permuted);
+        let solved = self.forward_permuted_in_place(&mut x, columns);
+        self.permuted = x;
+        solved?;
+        rhs.copy_from_slice(&self.permuted);
+        Ok(())
+    }
+
+    /// `x <- L^-1 x` for `columns` column-major vectors already in the factor's (permuted) order.
+    fn forward_permuted_in_place(&mut self, x: &mut [f64], columns: usize) -> Result<()> {
+        let n = self.dim();
+        self.reserve_columns(columns)?;
+        let x = MatMut::from_column_major_slice_mut(x, n, columns);
         let stack = MemStack::new(&mut self.solve_mem);
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(symbolic) => {
@@ -297,7 +314,6 @@ impl SparseCholesky {
                 triangular_solve::solve_lower_triangular_in_place(l, Conj::No, x, Par::Seq);
             }
         }
-        rhs.copy_from_slice(&self.permuted);
         Ok(())
     }
 

@@ -236,6 +236,29 @@ impl Tissue {
         self.system.cholesky.forward_columns_in_place(rhs, columns)
     }
 
+    /// Phase (c) for sparse right-hand sides: `y = L^-1 P B` (`dim x m`, column-major, as
+    /// [`Tissue::forward_columns_with_factor`]) and `gram = B^T A^-1 B = Y^T Y` (`m x m`) for the
+    /// `m` sparse columns of `B` in CSC form (`col_ptr`, `row_idx`, `values`; reduced DOFs),
+    /// visiting only the parts of the factor each column reaches.
+    pub fn forward_gram_with_factor(
+        &mut self,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        values: &[f64],
+        y: &mut [f64],
+        gram: &mut [f64],
+    ) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "forward_gram_with_factor needs the factorisation of a step: call assemble_step first"
+                    .into(),
+            ));
+        }
+        self.system
+            .cholesky
+            .forward_gram_sparse(col_ptr, row_idx, values, y, gram)
+    }
+
     /// Phase (c), second half of a solve: `y <- P^T L^-T y` for one vector `y` in the factor space
     /// of [`Tissue::forward_columns_with_factor`], giving `A^-1 b` for `y = L^-1 P b`.
     pub fn backward_with_factor(&mut self, y: &mut [f64]) -> Result<()> {
