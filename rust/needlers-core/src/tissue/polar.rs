@@ -75,7 +75,7 @@ pub fn polar_rotation_near(
                 break;
             };
             let angle = w.norm();
-            if !(angle <= WARM_MAX_UPDATE_RAD) {
+            if !angle.is_finite() || angle > WARM_MAX_UPDATE_RAD {
                 break;
             }
             let half = 0.5 * w;
