@@ -141,10 +141,15 @@ impl BandedSym {
             ));
         }
         let bw = self.bw;
-        for i in 0..self.n {
+        // Leading zeros of the right-hand side stay zero in the forward pass (constraint rows
+        // on the needle's tip end start late), so it starts at the first non-zero.
+        let first = x.iter().position(|&v| v != 0.0).unwrap_or(self.n);
+        for i in first..self.n {
+            let lo = i.saturating_sub(bw).max(first);
+            let row = &self.data[self.idx(i, lo)..self.idx(i, i)];
             let mut s = x[i];
-            for k in i.saturating_sub(bw)..i {
-                s -= self.data[self.idx(i, k)] * x[k];
+            for (a, xk) in row.iter().zip(&x[lo..i]) {
+                s -= a * xk;
             }
             x[i] = s / self.data[self.idx(i, i)];
         }

@@ -15,7 +15,7 @@ pub enum FactorOrdering {
 }
 
 /// Parts of at most this many nodes are not dissected further.
-const LEAF_NODES: usize = 8;
+const LEAF_NODES: usize = 4;
 
 /// Nested-dissection elimination order of `coords.len()` nodes with adjacency lists `neighbours`
 /// (symmetric, self-loops ignored): `order[k]` is the node eliminated `k`-th.
