@@ -3,7 +3,6 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
@@ -47,6 +46,9 @@ pub struct SparseCholesky {
     solve_columns: usize,
     /// Scratch for permuted right-hand sides of the half solves (grown on demand).
     permuted: Vec<f64>,
+    /// The permutation `(forward, inverse)` of a pre-permuted pattern (see
+    /// [`SparseCholesky::with_permuted_pattern`]); `None` when faer orders (AMD).
+    pre: Option<(Vec<usize>, Vec<usize>)>,
     /// Buffers of the sparse forward solve and Gram product.
     gram_work: gram::GramWork,
     factorized: bool,
@@ -66,15 +68,26 @@ impl std::fmt::Debug for SparseCholesky {
 impl SparseCholesky {
     /// Symbolic analysis of the lower-triangular `pattern` with faer's AMD ordering.
     pub fn new(pattern: &BlockPattern, kind: FactorKind) -> Result<SparseCholesky> {
-        SparseCholesky::with_ordering(pattern, kind, None)
+        SparseCholesky::build(pattern, kind, None)
     }
 
-    /// As [`SparseCholesky::new`] with the fill-reducing permutation `order` (`order[k]` is the
-    /// row/column eliminated `k`-th; a permutation of `0..dim`), or AMD for `None`.
-    pub fn with_ordering(
+    /// Symbolic analysis of a `pattern` that is already in elimination order: the stored matrix
+    /// is `P A P^T`, whose row/column `i` is row/column `dof_of_index[i]` of `A` (a permutation
+    /// of `0..dim`). The factorisation uses it as it is (no permutation of the values at each
+    /// factorisation); the solves take and return vectors in the order of `A`.
+    pub fn with_permuted_pattern(
         pattern: &BlockPattern,
         kind: FactorKind,
-        order: Option<&[usize]>,
+        dof_of_index: &[usize],
+    ) -> Result<SparseCholesky> {
+        let inv = inverse_permutation(dof_of_index, pattern.dim())?;
+        SparseCholesky::build(pattern, kind, Some((dof_of_index.to_vec(), inv)))
+    }
+
+    fn build(
+        pattern: &BlockPattern,
+        kind: FactorKind,
+        pre: Option<(Vec<usize>, Vec<usize>)>,
     ) -> Result<SparseCholesky> {
         let n = pattern.dim();
         let symbolic_pattern = SymbolicSparseColMat::new_checked(
@@ -92,17 +105,22 @@ impl SparseCholesky {
             },
             ..Default::default()
         };
-        let inverse = match order {
-            Some(fwd) => Some(inverse_permutation(fwd, n)?),
-            None => None,
-        };
-        let ordering = match (order, &inverse) {
-            (Some(fwd), Some(inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
-            _ => SymmetricOrdering::Amd,
+        // Without a permutation faer analyses the pattern as given and expects its upper
+        // triangle; with one it permutes (and transposes) it itself.
+        let upper;
+        let (analysed, side, ordering) = match pre {
+            Some(_) => {
+                upper = transposed(pattern);
+                (upper.as_ref(), Side::Upper, SymmetricOrdering::Identity)
+            }
+            None => (
+                symbolic_pattern.as_ref(),
+                Side::Lower,
+                SymmetricOrdering::Amd,
+            ),
         };
         let symbolic =
-            factorize_symbolic_cholesky(symbolic_pattern.as_ref(), Side::Lower, ordering, params)
-                .map_err(|e| {
+            factorize_symbolic_cholesky(analysed, side, ordering, params).map_err(|e| {
                 NeedlersError::Solver(format!("symbolic Cholesky analysis failed: {e:?}"))
             })?;
         let factor_req =
@@ -118,6 +136,7 @@ impl SparseCholesky {
             solve_mem: alloc(solve_req)?,
             solve_columns: 1,
             permuted: Vec::new(),
+            pre,
             gram_work: gram::GramWork::default(),
             pattern: symbolic_pattern,
             symbolic,
@@ -189,14 +208,7 @@ impl SparseCholesky {
                 &format!("the system dimension {}", self.dim()),
             ));
         }
-        let n = rhs.len();
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, 1),
-            Par::Seq,
-            MemStack::new(&mut self.solve_mem),
-        );
+        self.full_solve(rhs, 1);
         Ok(())
     }
 
@@ -221,14 +233,41 @@ impl SparseCholesky {
             return Ok(());
         }
         self.reserve_columns(columns)?;
+        self.full_solve(rhs, columns);
+        Ok(())
+    }
+
+    /// `rhs <- A^-1 rhs` for `columns` checked right-hand sides (workspace reserved).
+    fn full_solve(&mut self, rhs: &mut [f64], columns: usize) {
+        let n = self.dim();
         let llt = LltRef::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.solve_mem);
+        let Some((fwd, inv)) = &self.pre else {
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(rhs, n, columns),
+                Par::Seq,
+                stack,
+            );
+            return;
+        };
+        self.permuted.resize(n * columns, 0.0);
+        for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
+            for (xi, &f) in x.iter_mut().zip(fwd) {
+                *xi = b[f];
+            }
+        }
         llt.solve_in_place_with_conj(
             Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, columns),
+            MatMut::from_column_major_slice_mut(&mut self.permuted, n, columns),
             Par::Seq,
-            MemStack::new(&mut self.solve_mem),
+            stack,
         );
-        Ok(())
+        for (b, x) in rhs.chunks_exact_mut(n).zip(self.permuted.chunks_exact(n)) {
+            for (bi, &i) in b.iter_mut().zip(inv) {
+                *bi = x[i];
+            }
+        }
     }
 
     /// Grows the solve workspace to `columns` right-hand sides.
@@ -274,9 +313,8 @@ impl SparseCholesky {
         self.reserve_columns(columns)?;
         let n = self.dim();
         self.permuted.resize(n * columns, 0.0);
-        match self.symbolic.perm() {
-            Some(perm) => {
-                let fwd = perm.arrays().0;
+        match vector_perm(&self.pre, &self.symbolic) {
+            Some((fwd, _)) => {
                 for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
                     for (xi, &f) in x.iter_mut().zip(fwd) {
                         *xi = b[f];
@@ -347,9 +385,8 @@ impl SparseCholesky {
                 );
             }
         }
-        match self.symbolic.perm() {
-            Some(perm) => {
-                let inv = perm.arrays().1;
+        match vector_perm(&self.pre, &self.symbolic) {
+            Some((_, inv)) => {
                 for (r, &i) in rhs.iter_mut().zip(inv) {
                     *r = x[i];
                 }
@@ -381,4 +418,39 @@ fn inverse_permutation(fwd: &[usize], n: usize) -> Result<Vec<usize>> {
         inv[i] = k;
     }
     Ok(inv)
+}
+
+/// The permutation `(forward, inverse)` between the order of `A` and the factor's: the
+/// pre-permuted pattern's, or faer's own ordering.
+pub(super) fn vector_perm<'a>(
+    pre: &'a Option<(Vec<usize>, Vec<usize>)>,
+    symbolic: &'a SymbolicCholesky<usize>,
+) -> Option<(&'a [usize], &'a [usize])> {
+    match pre {
+        Some((fwd, inv)) => Some((fwd, inv)),
+        None => symbolic.perm().map(|p| p.arrays()),
+    }
+}
+
+/// The structure of the transpose (the upper triangle) of the lower-triangular `pattern`.
+fn transposed(pattern: &BlockPattern) -> SymbolicSparseColMat<usize> {
+    let n = pattern.dim();
+    let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+    let mut ptr = vec![0; n + 1];
+    for &i in row_idx {
+        ptr[i + 1] += 1;
+    }
+    for i in 0..n {
+        ptr[i + 1] += ptr[i];
+    }
+    let mut next = ptr.clone();
+    let mut idx = vec![0; row_idx.len()];
+    // Columns in increasing order, so each transposed column's rows come out sorted.
+    for j in 0..n {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            idx[next[i]] = j;
+            next[i] += 1;
+        }
+    }
+    SymbolicSparseColMat::new_checked(n, n, ptr, None, idx)
 }

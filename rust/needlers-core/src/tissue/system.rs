@@ -65,15 +65,20 @@ pub struct ReducedSystem {
     block_slots: Vec<[[[usize; 3]; 4]; 4]>,
     /// Slot of each reduced DOF's diagonal entry.
     diag_slots: Vec<usize>,
-    /// Lower-triangle values, in pattern order.
+    /// Reduced DOF of each row/column of the stored matrix when it is stored permuted (nested
+    /// dissection), `None` when rows are the reduced DOFs.
+    dof_of_index: Option<Vec<usize>>,
+    /// Lower-triangle values, in pattern order (of the permuted matrix `P A P^T` when
+    /// `dof_of_index` is set).
     pub values: Vec<f64>,
     pub cholesky: SparseCholesky,
 }
 
 impl ReducedSystem {
     /// Computes the pattern, slot maps and symbolic factorisation for `elements` over `dofs`, with
-    /// the fill-reducing `ordering` (nested dissection from the elements' rest coordinates, or
-    /// AMD).
+    /// the fill-reducing `ordering`. Nested dissection (from the elements' rest coordinates)
+    /// renumbers the free nodes before the pattern is built, so the matrix is assembled already
+    /// permuted and the factorisation does not permute it each step; AMD is left to faer.
     pub fn new(
         elements: &[TetElement],
         dofs: &DofMap,
@@ -85,14 +90,32 @@ impl ReducedSystem {
             .iter()
             .map(|e| e.nodes.iter().filter_map(|&n| reduced(n)).collect())
             .collect();
-        let pattern =
-            BlockPattern::from_groups(dofs.free_nodes().len(), groups.iter().map(Vec::as_slice));
+        let free = dofs.free_nodes().len();
+        let node_order = match ordering {
+            FactorOrdering::Amd => None,
+            FactorOrdering::NestedDissection => {
+                Some(node_dissection_order(elements, dofs, &groups))
+            }
+        };
+        // Block index of each reduced node in the stored (possibly permuted) matrix.
+        let mut position: Vec<usize> = (0..free).collect();
+        if let Some(order) = &node_order {
+            for (k, &node) in order.iter().enumerate() {
+                position[node] = k;
+            }
+        }
+        let block = |n: usize| reduced(n).map(|k| position[k]);
+        let permuted_groups: Vec<Vec<usize>> = groups
+            .iter()
+            .map(|g| g.iter().map(|&k| position[k]).collect())
+            .collect();
+        let pattern = BlockPattern::from_groups(free, permuted_groups.iter().map(Vec::as_slice));
         let mut block_slots = Vec::with_capacity(elements.len());
         for e in elements {
             let mut slots = [[[NO_SLOT; 3]; 4]; 4];
             for a in 0..4 {
                 for b in 0..4 {
-                    let (Some(ra), Some(rb)) = (reduced(e.nodes[a]), reduced(e.nodes[b])) else {
+                    let (Some(ra), Some(rb)) = (block(e.nodes[a]), block(e.nodes[b])) else {
                         continue;
                     };
                     if ra < rb {
@@ -107,25 +130,32 @@ impl ReducedSystem {
             block_slots.push(slots);
         }
         let diag_slots = (0..pattern.dim())
-            .map(|d| pattern.slot(d, d).unwrap_or(NO_SLOT))
+            .map(|d| {
+                let i = 3 * position[d / 3] + d % 3;
+                pattern.slot(i, i).unwrap_or(NO_SLOT)
+            })
             .collect();
-        let order = match ordering {
-            FactorOrdering::Amd => None,
-            FactorOrdering::NestedDissection => {
-                Some(node_dissection_order(elements, dofs, &groups))
-            }
+        let dof_of_index: Option<Vec<usize>> = node_order.map(|order| {
+            order
+                .iter()
+                .flat_map(|&k| [3 * k, 3 * k + 1, 3 * k + 2])
+                .collect()
+        });
+        let cholesky = match &dof_of_index {
+            Some(fwd) => SparseCholesky::with_permuted_pattern(&pattern, kind, fwd)?,
+            None => SparseCholesky::new(&pattern, kind)?,
         };
-        let cholesky = SparseCholesky::with_ordering(&pattern, kind, order.as_deref())?;
         Ok(ReducedSystem {
             values: vec![0.0; pattern.nnz()],
             pattern,
             block_slots,
             diag_slots,
+            dof_of_index,
             cholesky,
         })
     }
 
-    /// The lower-triangular pattern.
+    /// The lower-triangular pattern (of the stored, possibly permuted, matrix).
     pub fn pattern(&self) -> &BlockPattern {
         &self.pattern
     }
@@ -174,9 +204,11 @@ impl ReducedSystem {
     /// keeps its value `a_dd` with `rhs_d = a_dd value_d`, so the solution has exactly `value_d`.
     pub fn apply_dirichlet(&mut self, mask: &[bool], value: &[f64], rhs: &mut [f64]) {
         let (col_ptr, row_idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
-        for j in 0..self.pattern.dim() {
-            for s in col_ptr[j]..col_ptr[j + 1] {
-                let i = row_idx[s];
+        let dof = |i: usize| self.dof_of_index.as_ref().map_or(i, |f| f[i]);
+        for jj in 0..self.pattern.dim() {
+            let j = dof(jj);
+            for s in col_ptr[jj]..col_ptr[jj + 1] {
+                let i = dof(row_idx[s]);
                 if i == j || !(mask[i] || mask[j]) {
                     continue;
                 }
@@ -198,8 +230,8 @@ impl ReducedSystem {
     }
 }
 
-/// Scalar elimination order from a nested dissection of the free nodes (rest coordinates, element
-/// adjacency); each node's three DOFs stay together.
+/// Elimination order of the free nodes (reduced node indices) from a nested dissection (rest
+/// coordinates, element adjacency).
 fn node_dissection_order(
     elements: &[TetElement],
     dofs: &DofMap,
@@ -225,7 +257,4 @@ fn node_dissection_order(
         list.dedup();
     }
     nested_dissection(&coords, &neighbours)
-        .into_iter()
-        .flat_map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
-        .collect()
 }

@@ -78,7 +78,7 @@ impl SparseCholesky {
         }
         self.check_half_solve(y.len(), m)?;
         y.fill(0.0);
-        let inv = self.symbolic.perm().map(|p| p.arrays().1);
+        let inv = super::vector_perm(&self.pre, &self.symbolic).map(|(_, inv)| inv);
         for c in 0..m {
             for s in col_ptr[c]..col_ptr[c + 1] {
                 let i = inv.map_or(row_idx[s], |inv| inv[row_idx[s]]);
