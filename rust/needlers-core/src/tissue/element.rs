@@ -23,8 +23,9 @@ pub struct TetElement {
     /// Rest volume `V_e` (m^3), > 0.
     pub volume: f64,
     /// Stiffness blocks `K_ij` (N/m): `stiffness[i][j]` couples node `i`'s force to node `j`'s
-    /// displacement.
-    pub stiffness: [[Matrix3<f64>; 4]; 4],
+    /// displacement. Boxed: the step's element passes use the closed forms instead, and keeping
+    /// these 1.2 kB out of line keeps the hot per-element data compact in cache.
+    pub stiffness: Box<[[Matrix3<f64>; 4]; 4]>,
     /// Lamé parameters times the rest volume, `(lambda V, mu V)` (N m): for the isotropic
     /// material `K_ij = lambda V b_i b_j^T + mu V (b_j b_i^T + (b_i . b_j) I)`.
     pub lame_volume: (f64, f64),
@@ -59,7 +60,7 @@ impl TetElement {
             b[(5, c + 1)] = g.x;
         }
         let k = b.transpose() * material.elasticity_matrix() * b * volume;
-        let mut stiffness = [[Matrix3::zeros(); 4]; 4];
+        let mut stiffness = Box::new([[Matrix3::zeros(); 4]; 4]);
         for i in 0..4 {
             for j in 0..4 {
                 stiffness[i][j] = k.fixed_view::<3, 3>(3 * i, 3 * j).into_owned();
