@@ -70,8 +70,8 @@ pub fn polar_rotation_near(
                 m[(1, 0)] - m[(0, 1)],
             );
             let p = (m + m.transpose()) * 0.5;
-            let j = Matrix3::from_diagonal_element(m.trace()) - p;
-            let Some(w) = j.try_inverse().map(|ji| ji * c) else {
+            let Some(w) = solve_symmetric(&(Matrix3::from_diagonal_element(m.trace()) - p), &c)
+            else {
                 break;
             };
             let angle = w.norm();
@@ -98,4 +98,27 @@ pub fn polar_rotation_near(
     // Closed-form conversion (the iterative `from_matrix` can stall on half-turns).
     *guess = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
     Some(r)
+}
+
+/// `J^-1 c` for a symmetric 3x3 `J` by its adjugate (`None` when singular or not finite).
+#[inline]
+fn solve_symmetric(j: &Matrix3<f64>, c: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let (a, b, cc) = (j[(0, 0)], j[(1, 1)], j[(2, 2)]);
+    let (d, e, f) = (j[(0, 1)], j[(0, 2)], j[(1, 2)]);
+    let c00 = b * cc - f * f;
+    let c01 = e * f - d * cc;
+    let c02 = d * f - b * e;
+    let c11 = a * cc - e * e;
+    let c12 = d * e - a * f;
+    let c22 = a * b - d * d;
+    let det = a * c00 + d * c01 + e * c02;
+    if !(det.is_finite() && det != 0.0) {
+        return None;
+    }
+    let w = Vector3::new(
+        c00 * c.x + c01 * c.y + c02 * c.z,
+        c01 * c.x + c11 * c.y + c12 * c.z,
+        c02 * c.x + c12 * c.y + c22 * c.z,
+    );
+    Some(w / det)
 }
