@@ -73,13 +73,6 @@ impl SparseRow {
         let col = &matrix[column * height..(column + 1) * height];
         self.entries().map(|(i, v)| v * col[i]).sum()
     }
-
-    /// Scatters `scale * row` into the dense vector `out`.
-    pub fn scatter(&self, scale: f64, out: &mut [f64]) {
-        for (i, v) in self.entries() {
-            out[i] += scale * v;
-        }
-    }
 }
 
 impl Default for SparseRow {

@@ -49,6 +49,8 @@ pub(crate) struct StepWork {
     pub(crate) tissue_rows: Vec<SparseRow>,
     /// `A_n^-1 H_n^T`, needle free DOFs x rows, column-major.
     pub(crate) xn: Vec<f64>,
+    /// The same, row-major (the layout of the multi-column banded solve).
+    pub(crate) xn_rows: Vec<f64>,
     /// `Y_t = L_t^-1 P_t H_t^T` (the forward half of `A_t^-1 H_t^T`, with the tissue factorisation
     /// `A_t = P_t^T L_t L_t^T P_t`), tissue reduced DOFs x rows, column-major.
     pub(crate) yt: Vec<f64>,

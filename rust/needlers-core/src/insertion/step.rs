@@ -207,14 +207,21 @@ impl Insertion {
         }
         let m = w.delta_free.len();
         let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());
+        // Needle: all rows in one banded pass, row-major so the inner loops run over the rows.
+        w.xn_rows.clear();
+        w.xn_rows.resize(nn * m, 0.0);
+        for (r, row) in w.needle_rows.iter().enumerate() {
+            for (i, v) in row.entries() {
+                w.xn_rows[i * m + r] += v;
+            }
+        }
+        self.needle.solve_rows_with_factor(&mut w.xn_rows, m)?;
         w.xn.clear();
         w.xn.resize(nn * m, 0.0);
-        w.needle_scratch.resize(nn, 0.0);
-        for (r, row) in w.needle_rows.iter().enumerate() {
-            w.needle_scratch.iter_mut().for_each(|v| *v = 0.0);
-            row.scatter(1.0, &mut w.needle_scratch);
-            self.needle
-                .solve_with_factor(&w.needle_scratch, &mut w.xn[r * nn..(r + 1) * nn])?;
+        for (i, values) in w.xn_rows.chunks_exact(m.max(1)).enumerate().take(nn) {
+            for (c, &v) in values.iter().enumerate() {
+                w.xn[c * nn + i] = v;
+            }
         }
         // Tissue: H_t A_t^-1 H_t^T = Y^T Y with Y = L^-1 P H_t^T: a forward solve restricted to
         // the supernodes each row reaches (no backward solve) and the Gram product per supernode.
@@ -328,7 +335,8 @@ impl Insertion {
     pub(crate) fn base_response(&mut self, d_b: &SVector<f64, 6>, out: &mut [f64]) -> Result<()> {
         let impulse = self.needle.base_motion_impulse(d_b)?;
         let rhs = &mut self.work.needle_scratch;
-        rhs.iter_mut().for_each(|v| *v = 0.0);
+        rhs.clear();
+        rhs.resize(self.needle.free_dofs(), 0.0);
         rhs[..6].copy_from_slice(impulse.as_slice());
         self.needle.solve_with_factor(rhs, out)
     }

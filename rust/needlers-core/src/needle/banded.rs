@@ -162,4 +162,53 @@ impl BandedSym {
         }
         Ok(())
     }
+
+    /// Solves `A X = B` in place for `m` right-hand sides stored row-major (`x[i * m + c]` is
+    /// row `i` of column `c`). Each column sees exactly the operations of
+    /// [`BandedSym::solve_in_place`], in the same order (so the results are identical), but the
+    /// inner loops run over the columns, contiguous in memory.
+    pub fn solve_rows_in_place(&self, x: &mut [f64], m: usize) -> Result<()> {
+        if !self.factored {
+            return Err(NeedlersError::Solver(
+                "banded solve requested before a successful factorisation".into(),
+            ));
+        }
+        if x.len() != self.n * m {
+            return Err(NeedlersError::invalid(
+                "rhs",
+                format!("length {}", x.len()),
+                &format!("length {} (size x columns)", self.n * m),
+            ));
+        }
+        if m == 0 {
+            return Ok(());
+        }
+        let bw = self.bw;
+        for i in 0..self.n {
+            let (done, rest) = x.split_at_mut(i * m);
+            let xi = &mut rest[..m];
+            for k in i.saturating_sub(bw)..i {
+                let a = self.data[self.idx(i, k)];
+                for (v, xk) in xi.iter_mut().zip(&done[k * m..(k + 1) * m]) {
+                    *v -= a * xk;
+                }
+            }
+            let d = self.data[self.idx(i, i)];
+            xi.iter_mut().for_each(|v| *v /= d);
+        }
+        for i in (0..self.n).rev() {
+            let (head, later) = x.split_at_mut((i + 1) * m);
+            let xi = &mut head[i * m..];
+            for k in i + 1..(i + bw + 1).min(self.n) {
+                let a = self.data[self.idx(k, i)];
+                let off = (k - i - 1) * m;
+                for (v, xk) in xi.iter_mut().zip(&later[off..off + m]) {
+                    *v -= a * xk;
+                }
+            }
+            let d = self.data[self.idx(i, i)];
+            xi.iter_mut().for_each(|v| *v /= d);
+        }
+        Ok(())
+    }
 }

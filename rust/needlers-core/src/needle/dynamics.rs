@@ -140,6 +140,18 @@ impl Needle {
         self.system.solve_in_place(out)
     }
 
+    /// Phase 3 for many right-hand sides: `rhs` holds `columns` free-DOF vectors row-major
+    /// (`rhs[i * columns + c]`) and is overwritten with `A^-1 rhs`, column by column identical to
+    /// [`Needle::solve_with_factor`].
+    pub fn solve_rows_with_factor(&self, rhs: &mut [f64], columns: usize) -> Result<()> {
+        if self.step.phase == StepPhase::Idle {
+            return Err(NeedlersError::Solver(
+                "solve_rows_with_factor needs an assembled step".into(),
+            ));
+        }
+        self.system.solve_rows_in_place(rhs, columns)
+    }
+
     /// Phase 4: add a velocity correction `dv_c` (6 per free node) to the step's `dv`.
     pub fn apply_correction(&mut self, dv_c: &[f64]) -> Result<()> {
         if self.step.phase != StepPhase::Free {
