@@ -172,7 +172,7 @@ impl Insertion {
         Ok(())
     }
 
-    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, `X_t = A_t^-1 H_t^T` and `W`.
+    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, `Y_t = L_t^-1 P_t H_t^T`, `G_t = Y_t^T Y_t` and `W`.
     fn build_compliance(&mut self, dt: f64) -> Result<()> {
         let w = &mut self.work;
         w.laws.clear();
@@ -207,27 +207,49 @@ impl Insertion {
         }
         let m = w.delta_free.len();
         let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());
+        // Needle: all rows in one banded pass, row-major so the inner loops run over the rows.
+        w.xn_rows.clear();
+        w.xn_rows.resize(nn * m, 0.0);
+        for (r, row) in w.needle_rows.iter().enumerate() {
+            for (i, v) in row.entries() {
+                w.xn_rows[i * m + r] += v;
+            }
+        }
+        self.needle.solve_rows_with_factor(&mut w.xn_rows, m)?;
         w.xn.clear();
         w.xn.resize(nn * m, 0.0);
-        w.needle_scratch.resize(nn, 0.0);
-        for (r, row) in w.needle_rows.iter().enumerate() {
-            w.needle_scratch.iter_mut().for_each(|v| *v = 0.0);
-            row.scatter(1.0, &mut w.needle_scratch);
-            self.needle
-                .solve_with_factor(&w.needle_scratch, &mut w.xn[r * nn..(r + 1) * nn])?;
+        for (i, values) in w.xn_rows.chunks_exact(m.max(1)).enumerate().take(nn) {
+            for (c, &v) in values.iter().enumerate() {
+                w.xn[c * nn + i] = v;
+            }
         }
-        w.xt.clear();
-        w.xt.resize(nt * m, 0.0);
-        for (r, row) in w.tissue_rows.iter().enumerate() {
-            row.scatter(1.0, &mut w.xt[r * nt..(r + 1) * nt]);
+        // Tissue: H_t A_t^-1 H_t^T = Y^T Y with Y = L^-1 P H_t^T: a forward solve restricted to
+        // the supernodes each row reaches (no backward solve) and the Gram product per supernode.
+        w.rows_ptr.clear();
+        w.rows_idx.clear();
+        w.rows_val.clear();
+        w.rows_ptr.push(0);
+        for row in &w.tissue_rows {
+            for (i, v) in row.entries() {
+                w.rows_idx.push(i);
+                w.rows_val.push(v);
+            }
+            w.rows_ptr.push(w.rows_idx.len());
         }
-        self.tissue.solve_columns_with_factor(&mut w.xt, m)?;
+        w.yt.resize(nt * m, 0.0);
+        w.gt = DMatrix::zeros(m, m);
+        self.tissue.forward_gram_with_factor(
+            &w.rows_ptr,
+            &w.rows_idx,
+            &w.rows_val,
+            &mut w.yt,
+            w.gt.as_mut_slice(),
+        )?;
         let h2 = dt * dt;
         w.w = DMatrix::zeros(m, m);
         for c in 0..m {
             for r in 0..m {
-                let v = w.needle_rows[r].dot_column(&w.xn, nn, c)
-                    + w.tissue_rows[r].dot_column(&w.xt, nt, c);
+                let v = w.needle_rows[r].dot_column(&w.xn, nn, c) + w.gt[(r, c)];
                 w.w[(r, c)] = h2 * v;
             }
         }
@@ -313,7 +335,8 @@ impl Insertion {
     pub(crate) fn base_response(&mut self, d_b: &SVector<f64, 6>, out: &mut [f64]) -> Result<()> {
         let impulse = self.needle.base_motion_impulse(d_b)?;
         let rhs = &mut self.work.needle_scratch;
-        rhs.iter_mut().for_each(|v| *v = 0.0);
+        rhs.clear();
+        rhs.resize(self.needle.free_dofs(), 0.0);
         rhs[..6].copy_from_slice(impulse.as_slice());
         self.needle.solve_with_factor(rhs, out)
     }

@@ -3,13 +3,18 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymmetricOrdering,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
+use faer::sparse::linalg::triangular_solve;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
+
+mod gram;
 
 use super::pattern::BlockPattern;
 use crate::error::{NeedlersError, Result};
@@ -39,6 +44,13 @@ pub struct SparseCholesky {
     solve_mem: MemBuffer,
     /// Columns the solve workspace is sized for (grown on demand by multi-column solves).
     solve_columns: usize,
+    /// Scratch for permuted right-hand sides of the half solves (grown on demand).
+    permuted: Vec<f64>,
+    /// The permutation `(forward, inverse)` of a pre-permuted pattern (see
+    /// [`SparseCholesky::with_permuted_pattern`]); `None` when faer orders (AMD).
+    pre: Option<(Vec<usize>, Vec<usize>)>,
+    /// Buffers of the sparse forward solve and Gram product.
+    gram_work: gram::GramWork,
     factorized: bool,
 }
 
@@ -54,8 +66,29 @@ impl std::fmt::Debug for SparseCholesky {
 }
 
 impl SparseCholesky {
-    /// Symbolic analysis of the lower-triangular `pattern`.
+    /// Symbolic analysis of the lower-triangular `pattern` with faer's AMD ordering.
     pub fn new(pattern: &BlockPattern, kind: FactorKind) -> Result<SparseCholesky> {
+        SparseCholesky::build(pattern, kind, None)
+    }
+
+    /// Symbolic analysis of a `pattern` that is already in elimination order: the stored matrix
+    /// is `P A P^T`, whose row/column `i` is row/column `dof_of_index[i]` of `A` (a permutation
+    /// of `0..dim`). The factorisation uses it as it is (no permutation of the values at each
+    /// factorisation); the solves take and return vectors in the order of `A`.
+    pub fn with_permuted_pattern(
+        pattern: &BlockPattern,
+        kind: FactorKind,
+        dof_of_index: &[usize],
+    ) -> Result<SparseCholesky> {
+        let inv = inverse_permutation(dof_of_index, pattern.dim())?;
+        SparseCholesky::build(pattern, kind, Some((dof_of_index.to_vec(), inv)))
+    }
+
+    fn build(
+        pattern: &BlockPattern,
+        kind: FactorKind,
+        pre: Option<(Vec<usize>, Vec<usize>)>,
+    ) -> Result<SparseCholesky> {
         let n = pattern.dim();
         let symbolic_pattern = SymbolicSparseColMat::new_checked(
             n,
@@ -72,13 +105,24 @@ impl SparseCholesky {
             },
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(
-            symbolic_pattern.as_ref(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            params,
-        )
-        .map_err(|e| NeedlersError::Solver(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        // Without a permutation faer analyses the pattern as given and expects its upper
+        // triangle; with one it permutes (and transposes) it itself.
+        let upper;
+        let (analysed, side, ordering) = match pre {
+            Some(_) => {
+                upper = transposed(pattern);
+                (upper.as_ref(), Side::Upper, SymmetricOrdering::Identity)
+            }
+            None => (
+                symbolic_pattern.as_ref(),
+                Side::Lower,
+                SymmetricOrdering::Amd,
+            ),
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(analysed, side, ordering, params).map_err(|e| {
+                NeedlersError::Solver(format!("symbolic Cholesky analysis failed: {e:?}"))
+            })?;
         let factor_req =
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
         let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
@@ -91,6 +135,9 @@ impl SparseCholesky {
             factor_mem: alloc(factor_req)?,
             solve_mem: alloc(solve_req)?,
             solve_columns: 1,
+            permuted: Vec::new(),
+            pre,
+            gram_work: gram::GramWork::default(),
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -161,14 +208,7 @@ impl SparseCholesky {
                 &format!("the system dimension {}", self.dim()),
             ));
         }
-        let n = rhs.len();
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, 1),
-            Par::Seq,
-            MemStack::new(&mut self.solve_mem),
-        );
+        self.full_solve(rhs, 1);
         Ok(())
     }
 
@@ -192,6 +232,46 @@ impl SparseCholesky {
         if columns == 0 {
             return Ok(());
         }
+        self.reserve_columns(columns)?;
+        self.full_solve(rhs, columns);
+        Ok(())
+    }
+
+    /// `rhs <- A^-1 rhs` for `columns` checked right-hand sides (workspace reserved).
+    fn full_solve(&mut self, rhs: &mut [f64], columns: usize) {
+        let n = self.dim();
+        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.solve_mem);
+        let Some((fwd, inv)) = &self.pre else {
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(rhs, n, columns),
+                Par::Seq,
+                stack,
+            );
+            return;
+        };
+        self.permuted.resize(n * columns, 0.0);
+        for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
+            for (xi, &f) in x.iter_mut().zip(fwd) {
+                *xi = b[f];
+            }
+        }
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.permuted, n, columns),
+            Par::Seq,
+            stack,
+        );
+        for (b, x) in rhs.chunks_exact_mut(n).zip(self.permuted.chunks_exact(n)) {
+            for (bi, &i) in b.iter_mut().zip(inv) {
+                *bi = x[i];
+            }
+        }
+    }
+
+    /// Grows the solve workspace to `columns` right-hand sides.
+    fn reserve_columns(&mut self, columns: usize) -> Result<()> {
         if columns > self.solve_columns {
             let req = self
                 .symbolic
@@ -201,13 +281,176 @@ impl SparseCholesky {
             })?;
             self.solve_columns = columns;
         }
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, columns),
-            Par::Seq,
-            MemStack::new(&mut self.solve_mem),
-        );
         Ok(())
     }
+
+    fn check_half_solve(&self, len: usize, columns: usize) -> Result<()> {
+        if !self.factorized {
+            return Err(NeedlersError::Solver(
+                "no valid factorisation: factorize a matrix first".into(),
+            ));
+        }
+        let n = self.dim();
+        if len != n * columns {
+            return Err(NeedlersError::invalid(
+                "rhs.len()",
+                len,
+                &format!("dim * columns = {n} * {columns}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The first half of a solve for `columns` column-major right-hand sides: `B <- L^-1 P B`,
+    /// where `A = P^T L L^T P` (`P` the fill-reducing permutation). With `Y = L^-1 P B`,
+    /// `B^T A^-1 B = Y^T Y` (a Gram matrix, no backward solve) and `A^-1 B z` is
+    /// [`SparseCholesky::backward_in_place`] of `Y z`.
+    pub fn forward_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
+        self.check_half_solve(rhs.len(), columns)?;
+        if columns == 0 {
+            return Ok(());
+        }
+        self.reserve_columns(columns)?;
+        let n = self.dim();
+        self.permuted.resize(n * columns, 0.0);
+        match vector_perm(&self.pre, &self.symbolic) {
+            Some((fwd, _)) => {
+                for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
+                    for (xi, &f) in x.iter_mut().zip(fwd) {
+                        *xi = b[f];
+                    }
+                }
+            }
+            None => self.permuted.copy_from_slice(rhs),
+        }
+        let mut x = std::mem::take(&mut self.permuted);
+        let solved = self.forward_permuted_in_place(&mut x, columns);
+        self.permuted = x;
+        solved?;
+        rhs.copy_from_slice(&self.permuted);
+        Ok(())
+    }
+
+    /// `x <- L^-1 x` for `columns` column-major vectors already in the factor's (permuted) order.
+    fn forward_permuted_in_place(&mut self, x: &mut [f64], columns: usize) -> Result<()> {
+        let n = self.dim();
+        self.reserve_columns(columns)?;
+        let x = MatMut::from_column_major_slice_mut(x, n, columns);
+        let stack = MemStack::new(&mut self.solve_mem);
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(symbolic) => {
+                SupernodalLltRef::new(symbolic, &self.l_values).l_solve_with_conj(
+                    Conj::No,
+                    x,
+                    Par::Seq,
+                    stack,
+                );
+            }
+            SymbolicCholeskyRaw::Simplicial(symbolic) => {
+                let l = SimplicialLltRef::new(symbolic, &self.l_values);
+                let l = SparseColMatRef::new(symbolic.factor(), l.values());
+                triangular_solve::solve_lower_triangular_in_place(l, Conj::No, x, Par::Seq);
+            }
+        }
+        Ok(())
+    }
+
+    /// The second half of a solve for one right-hand side in factor space: `y <- P^T L^-T y`, so
+    /// that `backward_in_place(forward(b)) = A^-1 b`.
+    pub fn backward_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
+        self.check_half_solve(rhs.len(), 1)?;
+        let n = self.dim();
+        self.permuted.resize(n.max(self.permuted.len()), 0.0);
+        let x = &mut self.permuted[..n];
+        x.copy_from_slice(rhs);
+        let xm = MatMut::from_column_major_slice_mut(x, n, 1);
+        let stack = MemStack::new(&mut self.solve_mem);
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(symbolic) => {
+                SupernodalLltRef::new(symbolic, &self.l_values).l_transpose_solve_with_conj(
+                    Conj::No,
+                    xm,
+                    Par::Seq,
+                    stack,
+                );
+            }
+            SymbolicCholeskyRaw::Simplicial(symbolic) => {
+                let l = SimplicialLltRef::new(symbolic, &self.l_values);
+                let l = SparseColMatRef::new(symbolic.factor(), l.values());
+                triangular_solve::solve_lower_triangular_transpose_in_place(
+                    l,
+                    Conj::No,
+                    xm,
+                    Par::Seq,
+                );
+            }
+        }
+        match vector_perm(&self.pre, &self.symbolic) {
+            Some((_, inv)) => {
+                for (r, &i) in rhs.iter_mut().zip(inv) {
+                    *r = x[i];
+                }
+            }
+            None => rhs.copy_from_slice(x),
+        }
+        Ok(())
+    }
+}
+
+/// The inverse of the permutation `fwd` of `0..n`, or an error naming what is wrong with it.
+fn inverse_permutation(fwd: &[usize], n: usize) -> Result<Vec<usize>> {
+    if fwd.len() != n {
+        return Err(NeedlersError::invalid(
+            "order.len()",
+            fwd.len(),
+            &format!("the matrix dimension {n}"),
+        ));
+    }
+    let mut inv = vec![usize::MAX; n];
+    for (k, &i) in fwd.iter().enumerate() {
+        if i >= n || inv[i] != usize::MAX {
+            return Err(NeedlersError::invalid(
+                &format!("order[{k}]"),
+                i,
+                &format!("a permutation of 0..{n} (each index once)"),
+            ));
+        }
+        inv[i] = k;
+    }
+    Ok(inv)
+}
+
+/// The permutation `(forward, inverse)` between the order of `A` and the factor's: the
+/// pre-permuted pattern's, or faer's own ordering.
+pub(super) fn vector_perm<'a>(
+    pre: &'a Option<(Vec<usize>, Vec<usize>)>,
+    symbolic: &'a SymbolicCholesky<usize>,
+) -> Option<(&'a [usize], &'a [usize])> {
+    match pre {
+        Some((fwd, inv)) => Some((fwd, inv)),
+        None => symbolic.perm().map(|p| p.arrays()),
+    }
+}
+
+/// The structure of the transpose (the upper triangle) of the lower-triangular `pattern`.
+fn transposed(pattern: &BlockPattern) -> SymbolicSparseColMat<usize> {
+    let n = pattern.dim();
+    let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+    let mut ptr = vec![0; n + 1];
+    for &i in row_idx {
+        ptr[i + 1] += 1;
+    }
+    for i in 0..n {
+        ptr[i + 1] += ptr[i];
+    }
+    let mut next = ptr.clone();
+    let mut idx = vec![0; row_idx.len()];
+    // Columns in increasing order, so each transposed column's rows come out sorted.
+    for j in 0..n {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            idx[next[i]] = j;
+            next[i] += 1;
+        }
+    }
+    SymbolicSparseColMat::new_checked(n, n, ptr, None, idx)
 }
