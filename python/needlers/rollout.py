@@ -89,9 +89,11 @@ def run_insertion(
         punctured = sim.punctured
         error = target - tip
         if controller == "inverse":
-            # The look-ahead target carries the same noise sample: the whole target is shifted.
+            # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
+            # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
+            # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
             travelled = min((k + 1) * dt * speed, trajectory.length_m)
-            ahead = trajectory.point_beyond(travelled + lookahead) + noise
+            ahead = trajectory.point_beyond(travelled + lookahead)
             report, command = sim.step_inverse(target, ahead)
             displacement = command.displacement_m
             command_time, status = command.time_s, command.status

@@ -56,8 +56,11 @@ fn run(case: &Case, json: &mut String) -> Result<()> {
     let mut rows = Vec::with_capacity(steps);
     let wall = Instant::now();
     for k in 0..steps {
-        let target = end * (((k + 1) as f64 * v).min(case.depth_m) / case.depth_m);
-        let (report, command) = controller.step(&mut sim, &target)?;
+        let travelled = ((k + 1) as f64 * v).min(case.depth_m);
+        let target = end * (travelled / case.depth_m);
+        // The look-ahead target continues straight on past the end, as in the Python rollout.
+        let ahead = end * ((travelled + controller.lookahead_m()) / case.depth_m);
+        let (report, command) = controller.step_along(&mut sim, &target, Some(&ahead))?;
         timings.push(report.timings);
         commands.push(command.time_s);
         rows.push(report.rows as f64);
