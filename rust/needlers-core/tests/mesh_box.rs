@@ -4,16 +4,8 @@ use nalgebra::Vector3;
 use needlers_core::mesh::{barycentric, box_mesh, BoxFace, TetLocator, TetMesh};
 use needlers_core::NeedlersError;
 
-/// Seeded xorshift generator: uniform samples in [0, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+mod random_support;
+use random_support::Rng;
 
 #[test]
 fn counts_volume_orientation_and_conformity() {
@@ -76,9 +68,9 @@ fn locate_returns_barycentrics_that_reproduce_the_point() {
     let locator = TetLocator::new(mesh.nodes(), mesh.tets());
     for _ in 0..500 {
         let p = Vector3::new(
-            0.1 * (rng.next() - 0.5),
-            0.1 * (rng.next() - 0.5),
-            0.14 * rng.next(),
+            0.1 * (rng.unit() - 0.5),
+            0.1 * (rng.unit() - 0.5),
+            0.14 * rng.unit(),
         );
         let (e, w) = mesh.locate(&p).expect("point inside the box");
         let sum: f64 = w.iter().sum();

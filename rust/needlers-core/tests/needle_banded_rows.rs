@@ -2,16 +2,8 @@
 
 use needlers_core::needle::BandedSym;
 
-/// Seeded xorshift generator: uniform samples in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-}
+mod random_support;
+use random_support::Rng;
 
 #[test]
 fn row_major_multi_column_solve_equals_single_solves_bit_for_bit() {

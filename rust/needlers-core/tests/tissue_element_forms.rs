@@ -4,19 +4,8 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use needlers_core::tissue::{Material, TetElement};
 
-/// Seeded xorshift generator: uniform samples in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-    fn vector(&mut self) -> Vector3<f64> {
-        Vector3::new(self.next(), self.next(), self.next())
-    }
-}
+mod random_support;
+use random_support::Rng;
 
 fn max_abs(m: &Matrix3<f64>) -> f64 {
     m.iter().fold(0.0, |a, v| a.max(v.abs()))

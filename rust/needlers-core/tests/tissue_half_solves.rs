@@ -7,16 +7,8 @@ use needlers_core::mesh::{box_mesh, BoxFace};
 use needlers_core::sparse::{FactorKind, FactorOrdering};
 use needlers_core::tissue::{Material, Rayleigh, Tissue};
 
-/// Seeded xorshift generator: uniform samples in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-}
+mod random_support;
+use random_support::Rng;
 
 /// A container-fixed foam block, deformed a little and assembled for one dynamic step.
 fn assembled(kind: FactorKind) -> Tissue {

@@ -4,18 +4,10 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use needlers_core::tissue::{polar_rotation, polar_rotation_near};
 
-/// Seeded xorshift generator: uniform samples in [-1, 1).
-struct Rng(u64);
+mod random_support;
+use random_support::Rng;
+
 impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-    fn vector(&mut self) -> Vector3<f64> {
-        Vector3::new(self.next(), self.next(), self.next())
-    }
     /// A rotation by up to `max_angle` rad about a random axis.
     fn rotation(&mut self, max_angle: f64) -> Rotation3<f64> {
         let axis = self.vector().normalize();
