@@ -294,12 +294,19 @@ fn solve_free_block(
 /// the mesh resolution): the row is dropped and its unknown set to zero, which gives the
 /// solution of the remaining rows instead of forces blown up by round-off. Returns `false` only
 /// for a non-finite or negative matrix.
-pub(crate) fn cholesky_solve(
-    a: &mut [f64],
-    b: &mut [f64],
-    k: usize,
-    dropped: &mut Vec<bool>,
-) -> bool {
+fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize, dropped: &mut Vec<bool>) -> bool {
+    if !cholesky_factor(a, k, dropped) {
+        return false;
+    }
+    if k > 0 {
+        cholesky_substitute(a, b, k, dropped);
+    }
+    true
+}
+
+/// The factorisation half of [`cholesky_solve`]: `a` becomes its lower factor, `dropped` marks
+/// the redundant rows. `false` for a non-finite or negative matrix (`true` for `k = 0`).
+pub(crate) fn cholesky_factor(a: &mut [f64], k: usize, dropped: &mut Vec<bool>) -> bool {
     let max_diag = (0..k).map(|i| a[i * k + i]).fold(0.0, f64::max);
     if !(max_diag.is_finite() && max_diag > 0.0) {
         return k == 0;
@@ -335,6 +342,12 @@ pub(crate) fn cholesky_solve(
             a[i * k + j] = s / ljj;
         }
     }
+    true
+}
+
+/// The substitution half of [`cholesky_solve`] with the factor `l` of [`cholesky_factor`]:
+/// `b <- a^-1 b`, zero on dropped rows.
+pub(crate) fn cholesky_substitute(l: &[f64], b: &mut [f64], k: usize, dropped: &[bool]) {
     for i in 0..k {
         if dropped[i] {
             b[i] = 0.0;
@@ -342,9 +355,9 @@ pub(crate) fn cholesky_solve(
         }
         let mut s = b[i];
         for p in 0..i {
-            s -= a[i * k + p] * b[p];
+            s -= l[i * k + p] * b[p];
         }
-        b[i] = s / a[i * k + i];
+        b[i] = s / l[i * k + i];
     }
     for i in (0..k).rev() {
         if dropped[i] {
@@ -353,9 +366,8 @@ pub(crate) fn cholesky_solve(
         }
         let mut s = b[i];
         for p in (i + 1)..k {
-            s -= a[p * k + i] * b[p];
+            s -= l[p * k + i] * b[p];
         }
-        b[i] = s / a[i * k + i];
+        b[i] = s / l[i * k + i];
     }
-    true
 }

@@ -34,7 +34,7 @@ mod report;
 mod settings;
 mod solver;
 
-pub(crate) use active_set::cholesky_solve;
+pub(crate) use active_set::{cholesky_factor, cholesky_substitute};
 pub use law::Law;
 pub use report::{SolveMethod, SolveReport};
 pub use settings::SolverSettings;

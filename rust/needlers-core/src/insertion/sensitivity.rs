@@ -16,7 +16,8 @@
 //! with `X = A^-1 H^T`, `E` the entry material point's interpolation and `F_lat` the two lateral
 //! directions there. The tip's rotation over the step follows from the same formula on the tip
 //! node's rotational rows, `J_rot = h dw_tip - h^2 X_n,tip_rot,a W_aa^-1 D_a`, and the tip
-//! direction `t` turns by it: `J_dir = d t / d dq = -[t]_x J_rot`. Sliding rows keep their force (`d lambda = 0`), separated contact rows stay
+//! direction `t` turns by it: `J_dir = d t / d dq = -[t]_x J_rot`. Sliding rows keep their
+//! force (`d lambda = 0`), separated contact rows stay
 //! inactive.
 
 use std::time::Instant;
@@ -25,7 +26,7 @@ use nalgebra::{DMatrix, Matrix2x3, Matrix3, SVector, UnitQuaternion, Vector2, Ve
 
 use super::rows::BlockKind;
 use super::scene::Insertion;
-use crate::constraints::{cholesky_solve, Law};
+use crate::constraints::{cholesky_factor, cholesky_substitute, Law};
 use crate::error::{NeedlersError, Result};
 
 /// Base translation step (m) of the central difference of the RCM orientation.
@@ -108,16 +109,17 @@ impl Insertion {
             // Solve W_aa Y = D with the constraint solver's handling of redundant rows.
             let mut y = DMatrix::zeros(a, 3);
             let mut dropped = Vec::new();
+            let mut factor: Vec<f64> = (0..a * a)
+                .map(|rc| w.w[(active[rc / a], active[rc % a])])
+                .collect();
+            if !cholesky_factor(&mut factor, a, &mut dropped) {
+                return Err(NeedlersError::Solver(
+                    "the active constraint compliance is not positive semi-definite".into(),
+                ));
+            }
             for c in 0..3 {
-                let mut factor: Vec<f64> = (0..a * a)
-                    .map(|rc| w.w[(active[rc / a], active[rc % a])])
-                    .collect();
                 let mut col: Vec<f64> = (0..a).map(|r| d[(r, c)]).collect();
-                if !cholesky_solve(&mut factor, &mut col, a, &mut dropped) {
-                    return Err(NeedlersError::Solver(
-                        "the active constraint compliance is not positive semi-definite".into(),
-                    ));
-                }
+                cholesky_substitute(&factor, &mut col, a, &dropped);
                 for r in 0..a {
                     y[(r, c)] = col[r];
                 }

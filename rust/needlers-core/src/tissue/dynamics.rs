@@ -193,12 +193,7 @@ impl Tissue {
     /// e.g. for the constraint compliance `A^-1 H^T`. `rhs` is an impulse (N s) in dynamic mode,
     /// a force (N) in quasi-static mode.
     pub fn solve_with_factor(&mut self, rhs: &[f64], out: &mut [f64]) -> Result<()> {
-        if self.step.phase == Phase::Idle {
-            return Err(NeedlersError::Solver(
-                "solve_with_factor needs the factorisation of a step: call assemble_step first"
-                    .into(),
-            ));
-        }
+        self.require_factor("solve_with_factor")?;
         if rhs.len() != out.len() {
             return Err(NeedlersError::invalid(
                 "out.len()",
@@ -213,12 +208,7 @@ impl Tissue {
     /// Phase (c) for many right-hand sides at once: `rhs` holds `columns` reduced-DOF vectors
     /// column-major and is overwritten with `A^-1 rhs` (one blocked solve).
     pub fn solve_columns_with_factor(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
-        if self.step.phase == Phase::Idle {
-            return Err(NeedlersError::Solver(
-                "solve_columns_with_factor needs the factorisation of a step: call assemble_step first"
-                    .into(),
-            ));
-        }
+        self.require_factor("solve_columns_with_factor")?;
         self.system.cholesky.solve_columns_in_place(rhs, columns)
     }
 
@@ -227,12 +217,7 @@ impl Tissue {
     /// current factorisation. Then `rhs^T A^-1 rhs = Y^T Y` (for the constraint compliance, without
     /// the backward solve) and `A^-1 rhs z = ` [`Tissue::backward_with_factor`]`(Y z)`.
     pub fn forward_columns_with_factor(&mut self, rhs: &mut [f64], columns: usize) -> Result<()> {
-        if self.step.phase == Phase::Idle {
-            return Err(NeedlersError::Solver(
-                "forward_columns_with_factor needs the factorisation of a step: call assemble_step first"
-                    .into(),
-            ));
-        }
+        self.require_factor("forward_columns_with_factor")?;
         self.system.cholesky.forward_columns_in_place(rhs, columns)
     }
 
@@ -248,12 +233,7 @@ impl Tissue {
         y: &mut [f64],
         gram: &mut [f64],
     ) -> Result<()> {
-        if self.step.phase == Phase::Idle {
-            return Err(NeedlersError::Solver(
-                "forward_gram_with_factor needs the factorisation of a step: call assemble_step first"
-                    .into(),
-            ));
-        }
+        self.require_factor("forward_gram_with_factor")?;
         self.system
             .cholesky
             .forward_gram_sparse(col_ptr, row_idx, values, y, gram)
@@ -262,13 +242,18 @@ impl Tissue {
     /// Phase (c), second half of a solve: `y <- P^T L^-T y` for one vector `y` in the factor space
     /// of [`Tissue::forward_columns_with_factor`], giving `A^-1 b` for `y = L^-1 P b`.
     pub fn backward_with_factor(&mut self, y: &mut [f64]) -> Result<()> {
-        if self.step.phase == Phase::Idle {
-            return Err(NeedlersError::Solver(
-                "backward_with_factor needs the factorisation of a step: call assemble_step first"
-                    .into(),
-            ));
-        }
+        self.require_factor("backward_with_factor")?;
         self.system.cholesky.backward_in_place(y)
+    }
+
+    /// The solves of phase (c) need the factorisation of a step in progress.
+    fn require_factor(&self, caller: &str) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(format!(
+                "{caller} needs the factorisation of a step: call assemble_step first"
+            )));
+        }
+        Ok(())
     }
 
     /// Phase (d): adds `correction` (reduced DOFs; a velocity change in m/s in dynamic mode, a
