@@ -252,22 +252,14 @@ impl SparseCholesky {
             return;
         };
         self.permuted.resize(n * columns, 0.0);
-        for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
-            for (xi, &f) in x.iter_mut().zip(fwd) {
-                *xi = b[f];
-            }
-        }
+        gather_columns(&mut self.permuted, rhs, fwd);
         llt.solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(&mut self.permuted, n, columns),
             Par::Seq,
             stack,
         );
-        for (b, x) in rhs.chunks_exact_mut(n).zip(self.permuted.chunks_exact(n)) {
-            for (bi, &i) in b.iter_mut().zip(inv) {
-                *bi = x[i];
-            }
-        }
+        gather_columns(rhs, &self.permuted, inv);
     }
 
     /// Grows the solve workspace to `columns` right-hand sides.
@@ -314,13 +306,7 @@ impl SparseCholesky {
         let n = self.dim();
         self.permuted.resize(n * columns, 0.0);
         match vector_perm(&self.pre, &self.symbolic) {
-            Some((fwd, _)) => {
-                for (x, b) in self.permuted.chunks_exact_mut(n).zip(rhs.chunks_exact(n)) {
-                    for (xi, &f) in x.iter_mut().zip(fwd) {
-                        *xi = b[f];
-                    }
-                }
-            }
+            Some((fwd, _)) => gather_columns(&mut self.permuted, rhs, fwd),
             None => self.permuted.copy_from_slice(rhs),
         }
         let mut x = std::mem::take(&mut self.permuted);
@@ -386,11 +372,7 @@ impl SparseCholesky {
             }
         }
         match vector_perm(&self.pre, &self.symbolic) {
-            Some((_, inv)) => {
-                for (r, &i) in rhs.iter_mut().zip(inv) {
-                    *r = x[i];
-                }
-            }
+            Some((_, inv)) => gather_columns(rhs, x, inv),
             None => rhs.copy_from_slice(x),
         }
         Ok(())
@@ -453,4 +435,18 @@ fn transposed(pattern: &BlockPattern) -> SymbolicSparseColMat<usize> {
         }
     }
     SymbolicSparseColMat::new_checked(n, n, ptr, None, idx)
+}
+
+/// `out[c][i] = src[c][index[i]]` for each column `c` of length `index.len()` (column-major):
+/// applies a permutation to every column.
+fn gather_columns(out: &mut [f64], src: &[f64], index: &[usize]) {
+    let n = index.len();
+    if n == 0 {
+        return;
+    }
+    for (x, b) in out.chunks_exact_mut(n).zip(src.chunks_exact(n)) {
+        for (xi, &j) in x.iter_mut().zip(index) {
+            *xi = b[j];
+        }
+    }
 }
