@@ -61,3 +61,11 @@ def test_commands_beyond_the_speed_limit_or_not_finite_are_refused(value: list[f
     with pytest.raises(InvalidParameterError, match="displacement"):
         sim.step_command(value)
     assert sim.step_index == 0
+
+
+@pytest.mark.parametrize("ahead", [[np.nan, 0.0, 0.01], [0.0, 0.01]])
+def test_a_bad_look_ahead_target_is_refused_by_name(ahead: list[float]) -> None:
+    sim = Simulator("[tissue]\ncells = [4, 4, 6]\n")
+    with pytest.raises(InvalidParameterError, match="ahead_m"):
+        sim.step_inverse((0.0, 0.0, 0.001), ahead)
+    assert sim.step_index == 0
