@@ -70,6 +70,7 @@ class StepReport:
     shaft_lateral_force_n: float
     max_bilateral_residual_m: float
     solver_iterations: int
+    tissue_refactorized: bool
     timings: dict[str, float]
 
     @classmethod

@@ -6,6 +6,12 @@
 //! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
 //! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm);
 //! `NEEDLERS_BENCH_SCENES=default` (or `fine`) runs one scene only.
+//!
+//! Each scene runs twice: with its default solver (the tissue's factorisation kept while element
+//! rotations stay within `simulation.tangent_max_rotation_rad`) and with the straightforward
+//! refactor-every-step solver (`tangent_max_rotation_rad = 0`), so the ratio is measured in the same
+//! run. Besides the medians the table gives each stage's mean, which is what a long job pays when
+//! only some steps refactorise.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -21,6 +27,15 @@ struct Case {
     overrides: &'static str,
     depth_m: f64,
 }
+
+/// The two solvers each scene runs with: label and extra scene keys.
+const SOLVERS: [(&str, &str); 2] = [
+    ("default solver", ""),
+    (
+        "refactor every step",
+        "[simulation]\ntangent_max_rotation_rad = 0.0\n",
+    ),
+];
 
 fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -42,8 +57,13 @@ const STAGES: [Stage; 9] = [
     ("total", |t| t.total_s()),
 ];
 
-fn run(case: &Case, json: &mut String) -> Result<()> {
-    let config = SceneConfig::from_toml_with_defaults(case.overrides)?;
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Runs one scene with one solver; returns the mean total step time (ms).
+fn run(case: &Case, solver: (&str, &str), json: &mut String) -> Result<f64> {
+    let config = SceneConfig::from_toml_with_defaults(&format!("{}{}", case.overrides, solver.1))?;
     let nodes = config.tissue.node_count();
     let mut sim = Insertion::new(config.clone())?;
     let dofs = sim.tissue().dof_count();
@@ -54,6 +74,7 @@ fn run(case: &Case, json: &mut String) -> Result<()> {
     let mut timings = Vec::with_capacity(steps);
     let mut commands = Vec::with_capacity(steps);
     let mut rows = Vec::with_capacity(steps);
+    let mut refactorized = 0usize;
     let wall = Instant::now();
     for k in 0..steps {
         let travelled = ((k + 1) as f64 * v).min(case.depth_m);
@@ -64,26 +85,31 @@ fn run(case: &Case, json: &mut String) -> Result<()> {
         timings.push(report.timings);
         commands.push(command.time_s);
         rows.push(report.rows as f64);
+        refactorized += usize::from(report.tissue_refactorized);
     }
     let wall_s = wall.elapsed().as_secs_f64();
+    let share = refactorized as f64 / steps.max(1) as f64;
     println!(
-        "\n{} ({} nodes, {} tissue DOFs, {} steps to {:.0} mm, wall {:.1} s, up to {} constraint rows)",
+        "\n{}, {} ({} nodes, {} tissue DOFs, {} steps to {:.0} mm, wall {:.1} s, up to {} constraint rows, \
+         tissue refactorised on {:.1} % of steps)",
         case.name,
+        solver.0,
         nodes,
         dofs,
         steps,
         1e3 * case.depth_m,
         wall_s,
-        rows.iter().cloned().fold(0.0, f64::max)
+        rows.iter().cloned().fold(0.0, f64::max),
+        100.0 * share
     );
     println!(
-        "{:<18} {:>10} {:>10} {:>10}",
-        "stage", "median ms", "q25 ms", "q75 ms"
+        "{:<18} {:>10} {:>10} {:>10} {:>10}",
+        "stage", "median ms", "q25 ms", "q75 ms", "mean ms"
     );
     let _ = write!(
         json,
-        "{{\"case\":\"{}\",\"nodes\":{nodes},\"tissue_dofs\":{dofs},\"steps\":{steps},\"wall_s\":{wall_s:.3},\"stages_ms\":{{",
-        case.name
+        "{{\"case\":\"{}\",\"solver\":\"{}\",\"nodes\":{nodes},\"tissue_dofs\":{dofs},\"steps\":{steps},\"wall_s\":{wall_s:.3},\"refactorized_share\":{share:.4},\"stages_ms\":{{",
+        case.name, solver.0
     );
     let mut first = true;
     let mut stages: Vec<(&str, Vec<f64>)> = STAGES
@@ -91,18 +117,20 @@ fn run(case: &Case, json: &mut String) -> Result<()> {
         .map(|(name, f)| (*name, timings.iter().map(|t| 1e3 * f(t)).collect()))
         .collect();
     stages.push(("command", commands.iter().map(|c| 1e3 * c).collect()));
+    let total_mean = mean(&stages[STAGES.len() - 1].1);
     for (name, values) in stages {
+        let m = mean(&values);
         let (q25, q50, q75) = quartiles(values);
-        println!("{name:<18} {q50:>10.3} {q25:>10.3} {q75:>10.3}");
+        println!("{name:<18} {q50:>10.3} {q25:>10.3} {q75:>10.3} {m:>10.3}");
         let _ = write!(
             json,
-            "{}\"{name}\":{{\"median\":{q50:.4},\"q25\":{q25:.4},\"q75\":{q75:.4}}}",
+            "{}\"{name}\":{{\"median\":{q50:.4},\"q25\":{q25:.4},\"q75\":{q75:.4},\"mean\":{m:.4}}}",
             if first { "" } else { "," }
         );
         first = false;
     }
     json.push_str("}}");
-    Ok(())
+    Ok(total_mean)
 }
 
 fn main() -> Result<()> {
@@ -129,10 +157,20 @@ fn main() -> Result<()> {
     });
     let mut json = String::from("[");
     for (i, (case, _)) in selected.enumerate() {
-        if i > 0 {
-            json.push(',');
+        let mut means = Vec::new();
+        for (j, &solver) in SOLVERS.iter().enumerate() {
+            if i + j > 0 {
+                json.push(',');
+            }
+            means.push(run(case, solver, &mut json)?);
         }
-        run(case, &mut json)?;
+        println!(
+            "{}: mean step {:.3} ms against {:.3} ms refactorising every step ({:.2}x faster)",
+            case.name,
+            means[0],
+            means[1],
+            means[1] / means[0]
+        );
     }
     json.push(']');
     if let Ok(path) = std::env::var("NEEDLERS_BENCH_JSON") {

@@ -109,6 +109,10 @@ fn out_of_range_values_are_rejected_with_key_and_value() {
             "simulation.tip_start_height_m",
         ),
         (
+            "[simulation]\ntangent_max_rotation_rad = -0.001",
+            "simulation.tangent_max_rotation_rad",
+        ),
+        (
             "[simulation]\ngravity_m_s2 = [0.0, 0.0, nan]",
             "simulation.gravity_m_s2[2]",
         ),

@@ -3,7 +3,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
-use needlers_core::tissue::{Material, Rayleigh, StaticLoad, Tissue};
+use needlers_core::tissue::{Material, Rayleigh, StaticLoad, TangentRefresh, Tissue};
 use needlers_core::NeedlersError;
 
 /// Default foam block (100 x 100 x 140 mm), coarse grid; bottom and sides fixed.
@@ -323,4 +323,118 @@ fn bad_inputs_are_rejected() {
         tissue.solve_with_factor(&rhs, &mut out),
         Err(NeedlersError::Solver(_))
     ));
+}
+
+/// Steps `tissue` under `f` until it is at rest (or 3000 steps); returns the step count.
+fn settle(tissue: &mut Tissue, f: &[Vector3<f64>]) -> usize {
+    for steps in 1..=3000 {
+        tissue.step(0.01, f).unwrap();
+        let v_max = tissue
+            .velocities()
+            .iter()
+            .map(|v| v.norm())
+            .fold(0.0, f64::max);
+        if v_max < 1e-12 {
+            return steps;
+        }
+    }
+    3000
+}
+
+#[test]
+fn lagged_tangent_settles_to_the_same_static_solution() {
+    // The forces always use the current rotations, so a step matrix kept from the rest state is
+    // only a different tangent: the damped dynamics must still come to rest at the static solution.
+    let (mesh, fixed) = foam_block([2, 2, 3]);
+    let f = centre_load(&mesh, 10.0);
+    let rayleigh = Rayleigh {
+        mass: 0.1,
+        stiffness: 0.02,
+    };
+    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, rayleigh).unwrap();
+    let stat = tissue
+        .solve_static_corotational(&StaticLoad::forces(f.clone()), 1e-13, 200)
+        .unwrap();
+    tissue
+        .set_tangent_refresh(TangentRefresh::WhenRotated {
+            max_rotation_rad: 1.0,
+        })
+        .unwrap();
+    let steps = settle(&mut tissue, &f);
+    assert_eq!(
+        tissue.factorization_counts(),
+        (1, steps as u64 - 1),
+        "one factorisation, then reuses"
+    );
+    let rest = tissue.mesh().nodes().to_vec();
+    let u: Vec<_> = tissue
+        .positions()
+        .iter()
+        .zip(&rest)
+        .map(|(x, r)| x - r)
+        .collect();
+    let largest = u.iter().map(|d| d.norm()).fold(0.0, f64::max);
+    assert!(
+        largest > 1e-3,
+        "load too small to rotate elements: {largest:e} m"
+    );
+    let err = rel_diff(&u, &stat.displacements);
+    assert!(
+        err < 1e-8,
+        "after {steps} lagged steps the state differs by {err:e}"
+    );
+}
+
+#[test]
+fn tangent_is_rebuilt_when_an_element_turns_past_the_tolerance() {
+    let (mesh, fixed) = foam_block([2, 2, 3]);
+    let f = centre_load(&mesh, 10.0);
+    let mut every = Tissue::new(
+        mesh.clone(),
+        Material::default(),
+        &fixed,
+        Rayleigh::default(),
+    )
+    .unwrap();
+    let mut lagged = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    lagged
+        .set_tangent_refresh(TangentRefresh::from_tolerance(1e-3).unwrap())
+        .unwrap();
+    let mut rebuilt = 0;
+    for _ in 0..20 {
+        every.step(0.01, &f).unwrap();
+        lagged.step(0.01, &f).unwrap();
+        rebuilt += usize::from(lagged.last_step_timings().refactorized);
+    }
+    assert_eq!(every.factorization_counts(), (20, 0));
+    let (factorised, reused) = lagged.factorization_counts();
+    assert_eq!(factorised as usize, rebuilt);
+    // The first steps turn elements fast (rebuilt), the settling ones slowly (reused).
+    assert!(
+        factorised > 1 && reused > 1,
+        "{factorised} factorisations, {reused} reuses"
+    );
+}
+
+#[test]
+fn bad_tangent_tolerance_is_refused() {
+    for bad in [-1e-3, f64::NAN, f64::INFINITY] {
+        match TangentRefresh::from_tolerance(bad) {
+            Err(NeedlersError::InvalidParameter { name, .. }) => {
+                assert_eq!(name, "max_rotation_rad")
+            }
+            other => panic!("tolerance {bad} gave {other:?}"),
+        }
+    }
+    assert_eq!(
+        TangentRefresh::from_tolerance(0.0).unwrap(),
+        TangentRefresh::EveryStep
+    );
+    let (mesh, fixed) = foam_block([2, 2, 2]);
+    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let refused = tissue.set_tangent_refresh(TangentRefresh::WhenRotated {
+        max_rotation_rad: -1.0,
+    });
+    assert!(refused.is_err());
+    assert_eq!(tissue.tangent_refresh(), TangentRefresh::EveryStep);
 }

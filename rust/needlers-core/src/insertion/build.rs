@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::mesh::{box_mesh, BoxFace, TetMesh};
 use crate::needle::Needle;
 use crate::scene::{FoamFace, SceneConfig};
-use crate::tissue::{Material, Rayleigh, Tissue};
+use crate::tissue::{Material, Rayleigh, TangentRefresh, Tissue};
 
 /// Geometric tolerance for picking the nodes of a face (m).
 const FACE_TOLERANCE_M: f64 = 1e-9;
@@ -44,7 +44,11 @@ pub fn build_tissue(config: &SceneConfig) -> Result<Tissue> {
         mass: t.rayleigh_mass,
         stiffness: t.rayleigh_stiffness,
     };
-    Tissue::new(mesh, material, &fixed, rayleigh)
+    let mut tissue = Tissue::new(mesh, material, &fixed, rayleigh)?;
+    tissue.set_tangent_refresh(TangentRefresh::from_tolerance(
+        config.simulation.tangent_max_rotation_rad,
+    )?)?;
+    Ok(tissue)
 }
 
 /// The needle, straight along `+z` with its tip `tip_start_height_m` above the entry point.

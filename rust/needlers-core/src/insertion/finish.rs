@@ -265,6 +265,7 @@ impl Insertion {
             max_bilateral_residual_m: self.physical_bilateral_residual(solve),
             solve_method: (!self.work.lambda.is_empty()).then_some(solve.method),
             solver_iterations: solve.iterations,
+            tissue_refactorized: self.tissue.last_step_timings().refactorized,
             timings,
         }
     }

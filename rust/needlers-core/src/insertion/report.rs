@@ -86,6 +86,9 @@ pub struct StepReport {
     pub solve_method: Option<SolveMethod>,
     /// Gauss-Seidel sweeps of the final solve.
     pub solver_iterations: usize,
+    /// Whether the tissue's step matrix was assembled and factorised this step (false: the
+    /// previous factorisation was reused, see `simulation.tangent_max_rotation_rad`).
+    pub tissue_refactorized: bool,
     /// Stage timings.
     pub timings: StageTimings,
 }

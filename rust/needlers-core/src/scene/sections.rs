@@ -87,6 +87,9 @@ pub struct SimulationConfig {
     pub tip_start_height_m: f64,
     /// Gravitational acceleration in the world frame (m/s^2). Default zero (off).
     pub gravity_m_s2: [f64; 3],
+    /// Largest element rotation (rad) since the tissue's factorised step matrix before it is
+    /// rebuilt; `0` refactorises every step (see `tissue::TangentRefresh`).
+    pub tangent_max_rotation_rad: f64,
 }
 
 /// `[controller]`: the inverse QP controller of the robot base.

@@ -133,6 +133,10 @@ fn simulation(s: &SimulationConfig) -> Check {
         )?;
     }
     non_negative("simulation.tip_start_height_m", s.tip_start_height_m)?;
+    non_negative(
+        "simulation.tangent_max_rotation_rad",
+        s.tangent_max_rotation_rad,
+    )?;
     for (axis, &g) in s.gravity_m_s2.iter().enumerate() {
         if !g.is_finite() {
             return fail(

@@ -55,6 +55,9 @@ pub struct StepTimings {
     pub solve_s: f64,
     /// Divergence check and state update.
     pub commit_s: f64,
+    /// Whether the step assembled and factorised its matrix (false: it reused the last
+    /// factorisation, see [`TangentRefresh`](super::TangentRefresh)).
+    pub refactorized: bool,
 }
 
 impl StepTimings {
@@ -138,11 +141,20 @@ impl Tissue {
             Mode::Dynamic { dt: h } => (1.0 + h * r_m, h * (h + r_k), h + r_k, h),
             Mode::QuasiStatic => (0.0, 1.0, 0.0, 1.0),
         };
-        let (elements, rotations, dofs) = (&self.elements, &self.rotations, &self.dofs);
-        self.system
-            .assemble(elements, rotations, dofs, &self.masses, c_m, c_k);
-        let t2 = Instant::now();
-        self.system.cholesky.factorize(&self.system.values)?;
+        let refactorized = !self.tangent.reusable(c_m, c_k, &self.rotations);
+        let t2 = if refactorized {
+            let (elements, rotations, dofs) = (&self.elements, &self.rotations, &self.dofs);
+            self.system
+                .assemble(elements, rotations, dofs, &self.masses, c_m, c_k);
+            let t2 = Instant::now();
+            self.tangent.invalidate();
+            self.system.cholesky.factorize(&self.system.values)?;
+            self.tangent.factorised(c_m, c_k, &self.rotations);
+            t2
+        } else {
+            self.tangent.reuses += 1;
+            Instant::now()
+        };
         let t3 = Instant::now();
         // f(x_t) + (h + r_K) K v_t in one element pass.
         self.force.copy_from_slice(f_ext);
@@ -163,6 +175,7 @@ impl Tissue {
             assembly_s: (t2 - t1).as_secs_f64(),
             factorization_s: (t3 - t2).as_secs_f64(),
             rhs_s: t3.elapsed().as_secs_f64(),
+            refactorized,
             ..StepTimings::default()
         };
         self.step.mode = mode;

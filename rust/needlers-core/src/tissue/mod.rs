@@ -11,6 +11,7 @@ mod model;
 mod polar;
 mod statics;
 mod system;
+mod tangent;
 
 pub use dynamics::StepTimings;
 pub use element::TetElement;
@@ -19,3 +20,4 @@ pub use model::Tissue;
 pub use polar::{polar_rotation, polar_rotation_near};
 pub use statics::{Prescribed, StaticLoad, StaticSolution};
 pub use system::DofMap;
+pub use tangent::TangentRefresh;

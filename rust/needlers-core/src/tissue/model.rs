@@ -6,6 +6,7 @@ use super::dynamics::StepState;
 use super::element::TetElement;
 use super::material::{Material, Rayleigh};
 use super::system::{DofMap, ReducedSystem};
+use super::tangent::{TangentRefresh, TangentState};
 use crate::error::{NeedlersError, Result};
 use crate::mesh::{signed_volume, TetMesh};
 use crate::sparse::{FactorKind, FactorOrdering};
@@ -34,6 +35,8 @@ pub struct Tissue {
     pub(super) force: Vec<Vector3<f64>>,
     pub(super) rhs: Vec<f64>,
     pub(super) step: StepState,
+    /// What the current factorisation was built with, and when to rebuild it.
+    pub(super) tangent: TangentState,
 }
 
 impl Tissue {
@@ -128,6 +131,7 @@ impl Tissue {
             force: vec![Vector3::zeros(); n],
             rhs: vec![0.0; dofs.dim()],
             step: StepState::new(n, dofs.dim()),
+            tangent: TangentState::default(),
             v: vec![Vector3::zeros(); n],
             x,
             mesh,
@@ -139,6 +143,27 @@ impl Tissue {
             dofs,
             system,
         })
+    }
+
+    /// Sets when the dynamic step refactorises its matrix (default: every step).
+    pub fn set_tangent_refresh(&mut self, refresh: TangentRefresh) -> Result<()> {
+        if let TangentRefresh::WhenRotated { max_rotation_rad } = refresh {
+            TangentRefresh::from_tolerance(max_rotation_rad)?;
+        }
+        self.tangent.refresh = refresh;
+        self.tangent.invalidate();
+        Ok(())
+    }
+
+    /// The refactorisation policy of the dynamic step.
+    pub fn tangent_refresh(&self) -> TangentRefresh {
+        self.tangent.refresh
+    }
+
+    /// `(factorisations, reuses)`: dynamic steps that factorised their matrix and steps that
+    /// reused the previous factorisation, since the tissue was built.
+    pub fn factorization_counts(&self) -> (u64, u64) {
+        (self.tangent.factorizations, self.tangent.reuses)
     }
 
     /// The mesh (rest configuration).

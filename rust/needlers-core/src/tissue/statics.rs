@@ -187,6 +187,7 @@ impl Tissue {
             }
             self.system
                 .apply_dirichlet(&mask, &dirichlet, &mut self.rhs);
+            self.tangent.invalidate();
             self.system.cholesky.factorize(&self.system.values)?;
             self.system.cholesky.solve_in_place(&mut self.rhs)?;
             let (mut dx_max, mut u_max) = (0.0_f64, 0.0_f64);

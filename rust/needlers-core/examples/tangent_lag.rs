@@ -1,0 +1,137 @@
+//! Lagged tangent against the exact refactor-every-step solver: two inverse-controlled insertions
+//! toward the same endpoint (mm) run side by side, one refactorising every step, one keeping its
+//! factorisation until an element turns by more than `TOL_RAD`; prints the largest tip-position
+//! difference, the share of steps that refactorised and the mean and median step times.
+//!
+//! Run: `cargo run --release -p needlers-core --example tangent_lag -- [x_mm y_mm z_mm]`, with
+//! `TOL_RAD` (default 1e-3) and `CURVE_MM` (sine overlay along x, default 0). `PERTURB_M=d` is
+//! the control experiment: both runs refactorise every step and the second one's target is moved
+//! by `d` (m) along x, which shows how far the closed loop itself amplifies a round-off-sized
+//! difference.
+
+use nalgebra::Vector3;
+use needlers_core::control::InverseController;
+use needlers_core::insertion::Insertion;
+use needlers_core::scene::SceneConfig;
+
+fn env_f64(key: &str, default: f64) -> f64 {
+    std::env::var(key)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn main() -> needlers_core::Result<()> {
+    let args: Vec<f64> = std::env::args()
+        .skip(1)
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    let end = if args.len() == 3 {
+        Vector3::new(args[0], args[1], args[2]) * 1e-3
+    } else {
+        Vector3::new(0.0, 0.0, 0.11)
+    };
+    let tol = env_f64("TOL_RAD", 1e-3);
+    let amplitude_m = 1e-3 * env_f64("CURVE_MM", 0.0);
+    let exact_config =
+        SceneConfig::from_toml_with_defaults("[simulation]\ntangent_max_rotation_rad = 0.0\n")?;
+    let perturb_m = env_f64("PERTURB_M", 0.0);
+    let from = env_f64("PRINT_FROM", 0.0) as usize;
+    let lagged_config = if perturb_m != 0.0 {
+        exact_config.clone()
+    } else {
+        SceneConfig::from_toml_with_defaults(&format!(
+            "[simulation]\ntangent_max_rotation_rad = {tol:e}\n"
+        ))?
+    };
+    let mut exact = Insertion::new(exact_config.clone())?;
+    let mut lagged = Insertion::new(lagged_config.clone())?;
+    let mut exact_ctl = InverseController::new(&exact_config)?;
+    let mut lagged_ctl = InverseController::new(&lagged_config)?;
+    // As the rollout: the robot first aligns the needle with the chord.
+    exact.align_needle(&end)?;
+    lagged.align_needle(&end)?;
+    let length = end.norm();
+    let at = |s: f64| {
+        end * (s / length) + Vector3::x() * amplitude_m * (std::f64::consts::PI * s / length).sin()
+    };
+    // Past the end the path (and so the look-ahead target) runs straight on along its tangent.
+    let path = |s: f64| {
+        if s <= length {
+            at(s)
+        } else {
+            at(length) + (at(length) - at(length - 1e-6)).normalize() * (s - length)
+        }
+    };
+    let v = exact_config.controller.insertion_speed_m_s * exact.dt_s();
+    let steps = (length / v).ceil() as usize;
+    let (mut worst, mut worst_step, mut worst_tissue) = (0.0_f64, 0, 0.0_f64);
+    let (mut t_exact, mut t_lagged) = (Vec::new(), Vec::new());
+    // Sums of squared tip-to-target distances after puncture, and their counts.
+    let (mut se_exact, mut se_lagged, mut n_exact, mut n_lagged) = (0.0, 0.0, 0usize, 0usize);
+    for k in 0..steps {
+        let s = (k + 1) as f64 * v;
+        let (target, ahead) = (path(s.min(length)), path(s + exact_ctl.lookahead_m()));
+        let (re, _) = exact_ctl.step_along(&mut exact, &target, Some(&ahead))?;
+        let shifted = target + Vector3::x() * perturb_m;
+        let (rl, _) = lagged_ctl.step_along(&mut lagged, &shifted, Some(&ahead))?;
+        if re.punctured {
+            se_exact += (re.tip_position_m - target).norm_squared();
+            n_exact += 1;
+        }
+        if rl.punctured {
+            se_lagged += (rl.tip_position_m - shifted).norm_squared();
+            n_lagged += 1;
+        }
+        t_exact.push(re.timings.total_s());
+        t_lagged.push(rl.timings.total_s());
+        let d = (re.tip_position_m - rl.tip_position_m).norm();
+        let tissue_d = exact
+            .tissue()
+            .positions()
+            .iter()
+            .zip(lagged.tissue().positions())
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        worst_tissue = worst_tissue.max(tissue_d);
+        if d > worst {
+            (worst, worst_step) = (d, k);
+        }
+        if k % 100 == 0
+            || (k >= from && k % 10 == 0)
+            || k + 25 >= steps
+            || (from..from + 20).contains(&k)
+        {
+            println!(
+                "step {k:4}: tip difference {:.3e} m, largest tissue node difference {tissue_d:.3e} m; tips {:?} {:?} mm, rows {} {}, axial {:.4} {:.4}",
+                d,
+                (1e3 * re.tip_position_m).as_slice(),
+                (1e3 * rl.tip_position_m).as_slice(),
+                re.rows,
+                rl.rows,
+                re.tip_axial_force_n,
+                rl.tip_axial_force_n
+            );
+        }
+    }
+    let (f, r) = lagged.tissue().factorization_counts();
+    let stats = |v: &mut Vec<f64>| {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        v.sort_by(f64::total_cmp);
+        (1e3 * mean, 1e3 * v[v.len() / 2])
+    };
+    let (me, de) = stats(&mut t_exact);
+    let (ml, dl) = stats(&mut t_lagged);
+    println!(
+        "tol {tol:e} rad: largest tip difference {:.3e} m (step {worst_step}), tissue node {worst_tissue:.3e} m; {f} factorisations, {r} reuses ({:.1} % refactorised)",
+        worst,
+        100.0 * f as f64 / (f + r) as f64
+    );
+    println!(
+        "tip RMSE exact {:.1} um, lagged {:.1} um",
+        1e6 * (se_exact / n_exact.max(1) as f64).sqrt(),
+        1e6 * (se_lagged / n_lagged.max(1) as f64).sqrt()
+    );
+    println!("step time exact mean {me:.3} ms median {de:.3} ms; lagged mean {ml:.3} ms median {dl:.3} ms");
+    Ok(())
+}

@@ -1,0 +1,68 @@
+//! The lagged tissue tangent against the exact refactor-every-step solver on a reference
+//! inverse-controlled insertion: the tip positions agree to 10 um at every step.
+
+use nalgebra::Vector3;
+use needlers_core::control::InverseController;
+use needlers_core::insertion::Insertion;
+use needlers_core::scene::SceneConfig;
+
+/// Steps of the reference insertion: puncture, dimple and 35 mm of cutting toward the corner.
+const STEPS: usize = 320;
+
+/// Tip-position agreement required at every step (m).
+const TIP_TOLERANCE_M: f64 = 10e-6;
+
+/// Runs the inverse-controlled insertion toward the grid corner (21, 9, 110) mm, the needle first
+/// aligned with the chord as in the rollout; returns the tip position and whether the tissue
+/// refactorised, per step.
+fn corner_insertion(config: SceneConfig) -> Vec<(Vector3<f64>, bool)> {
+    let mut sim = Insertion::new(config.clone()).unwrap();
+    let mut controller = InverseController::new(&config).unwrap();
+    let end = Vector3::new(0.021, 0.009, 0.11);
+    sim.align_needle(&end).unwrap();
+    let v = config.controller.insertion_speed_m_s * sim.dt_s();
+    let along = |s: f64| end * (s / end.norm());
+    (0..STEPS)
+        .map(|k| {
+            let s = (k + 1) as f64 * v;
+            let ahead = along(s + controller.lookahead_m());
+            let (report, _) = controller
+                .step_along(&mut sim, &along(s), Some(&ahead))
+                .unwrap();
+            (report.tip_position_m, report.tissue_refactorized)
+        })
+        .collect()
+}
+
+#[test]
+fn lagged_tangent_follows_the_exact_solver_within_10_um() {
+    let lagged_config = SceneConfig::default_scene().unwrap();
+    let tolerance = lagged_config.simulation.tangent_max_rotation_rad;
+    assert!(tolerance > 0.0, "the default scene lags its tangent");
+    let exact_config =
+        SceneConfig::from_toml_with_defaults("[simulation]\ntangent_max_rotation_rad = 0.0\n")
+            .unwrap();
+    let exact = corner_insertion(exact_config);
+    let lagged = corner_insertion(lagged_config);
+    assert!(exact.iter().all(|(_, refactorized)| *refactorized));
+    let rebuilt = lagged.iter().filter(|(_, r)| *r).count();
+    // Not every step (it does lag), not never (it does follow the rotations).
+    assert!(
+        rebuilt > 1 && rebuilt < STEPS / 2,
+        "{rebuilt} of {STEPS} steps refactorised"
+    );
+    let (worst, step) = exact
+        .iter()
+        .zip(&lagged)
+        .map(|((a, _), (b, _))| (a - b).norm())
+        .enumerate()
+        .map(|(k, d)| (d, k))
+        .fold((0.0, 0), |acc, x| if x.0 > acc.0 { x } else { acc });
+    assert!(
+        worst <= TIP_TOLERANCE_M,
+        "tip positions differ by {:.2} um at step {step}",
+        1e6 * worst
+    );
+    let depth = exact.last().unwrap().0.z;
+    assert!(depth > 0.03, "the reference insertion reached {depth} m");
+}
