@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from needlers.errors import InvalidParameterError
+from needlers.errors import ConfigError, InvalidParameterError
 from needlers.metrics import trajectory_metrics
 from needlers.rollout import run_insertion, steps_for
 from needlers.simulation import Simulator
@@ -69,3 +69,27 @@ def test_a_bad_look_ahead_target_is_refused_by_name(ahead: list[float]) -> None:
     with pytest.raises(InvalidParameterError, match="ahead_m"):
         sim.step_inverse((0.0, 0.0, 0.001), ahead)
     assert sim.step_index == 0
+
+
+def test_the_kept_tangent_reports_its_refactorisations_and_tracks_the_exact_step() -> None:
+    coarse = "[tissue]\ncells = [4, 4, 6]\n"
+    exact = Simulator(coarse + "[simulation]\ntangent_max_rotation_rad = 0.0\n")
+    kept = Simulator(coarse)
+    flags: list[bool] = []
+    worst_m = 0.0
+    for k in range(80):
+        target = np.array([0.0005, -0.0003, 1.16e-4 * (k + 1)])
+        report_exact, _ = exact.step_inverse(target)
+        report_kept, _ = kept.step_inverse(target)
+        assert report_exact.tissue_refactorized
+        flags.append(report_kept.tissue_refactorized)
+        difference_m = report_exact.tip_position_m - report_kept.tip_position_m
+        worst_m = max(worst_m, float(np.linalg.norm(difference_m)))
+    assert flags[0], "the first step has no factorisation to keep"
+    assert 1 < flags.count(False) < len(flags)
+    assert worst_m < 10e-6
+
+
+def test_a_negative_tangent_tolerance_is_refused_by_name() -> None:
+    with pytest.raises(ConfigError, match=r"simulation\.tangent_max_rotation_rad"):
+        Simulator("[simulation]\ntangent_max_rotation_rad = -0.01\n")
