@@ -10,7 +10,7 @@ import pytest
 from needlers.errors import ConfigError, InvalidParameterError
 from needlers.metrics import trajectory_metrics
 from needlers.rollout import run_insertion, steps_for
-from needlers.simulation import Simulator
+from needlers.simulation import Simulator, read_scene_file
 from needlers.trajectories import curved, straight
 
 
@@ -26,8 +26,17 @@ def test_straight_insertion_to_110_mm_is_followed_within_100_um(end_mm: tuple[fl
     assert np.abs(commands).max() <= limit_mm + 1e-9
 
 
+def test_curved_insertion_on_the_steerable_scene_is_followed_within_1_mm() -> None:
+    scene = read_scene_file("steerable")
+    path = curved(end_m=(0.0, 0.0, 0.11), amplitude_m=0.01, axis="x")
+    log = run_insertion(path, scene_toml=scene)  # a divergence would raise
+    assert log.height == steps_for(path, Simulator(scene))
+    rmse_um = float(trajectory_metrics(log)["tip_rmse_um"][0])
+    assert rmse_um <= 1000.0, f"tip RMSE {rmse_um:.0f} um"
+
+
 def test_curved_insertion_runs_without_divergence_and_bends_toward_the_curve() -> None:
-    # The 1 mm on 10 mm sines is out of reach in this foam (docs/controller.md); what must hold is
+    # In the default foam the 1 mm on 10 mm sines is out of reach (docs/controller.md); what must hold is
     # that the run completes and steers: staying on the chord would leave A / sqrt(2) = 7.07 mm RMS.
     amplitude_m = 0.01
     path = curved(end_m=(0.0, 0.0, 0.11), amplitude_m=amplitude_m, axis="x")

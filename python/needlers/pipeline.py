@@ -77,6 +77,7 @@ def reproduce(
     workers: int = 2,
     quick: bool = False,
     dataset: str | Path | None = None,
+    scene_toml: str | None = None,
     overwrite: bool = False,
     on_stage: Callable[[str], None] | None = None,
     on_run: Callable[[int, int], None] | None = None,
@@ -84,14 +85,20 @@ def reproduce(
 ) -> ReproduceSummary:
     """Run the three stages (see the module notes) and return what they did.
 
-    ``dataset`` defaults to ``datasets/straight`` (``datasets/straight-quick`` with ``quick``); a dataset
+    ``scene_toml`` (keys over the default scene) is used by all three stages; it cannot be combined with
+    ``quick``, which has its own coarse scene. ``dataset`` defaults to ``datasets/straight``
+    (``datasets/straight-quick`` with ``quick``); a dataset
     folder made with another configuration is refused unless ``overwrite=True``, which regenerates it;
     ``on_stage(message)`` reports each stage; ``on_run`` is passed to the evaluation; ``progress``
     shows the dataset generation's progress bar.
     """
     started = time.perf_counter()
     say = on_stage if on_stage is not None else (lambda message: None)
-    scene = QUICK_SCENE if quick else None
+    if quick and scene_toml is not None:
+        raise InvalidParameterError(
+            "scene_toml: a scene cannot be combined with quick=True (its own coarse scene)"
+        )
+    scene = QUICK_SCENE if quick else scene_toml
     scene_text = Simulator(scene).scene_toml
     noise_m = float(tomllib.loads(scene_text)["trajectory"]["target_noise_m"])
     folder = Path(out)

@@ -15,6 +15,7 @@ import numpy as np
 from needlers import _core
 from needlers._arrays import FloatArray, vector3
 from needlers.errors import ConfigError
+from needlers.scenes import BUILTIN_SCENES, builtin_scene_text
 
 __all__ = ["Command", "Simulator", "StepReport", "read_scene_file"]
 
@@ -79,11 +80,22 @@ class StepReport:
 
 
 def read_scene_file(path: str | Path) -> str:
-    """Text of a scene TOML file; a missing or unreadable file is a :class:`ConfigError` naming it."""
+    """Text of a scene TOML file, or of a packaged scene by name (``"steerable"``) when no such file exists.
+
+    A missing or unreadable file is a :class:`ConfigError` naming it and the packaged scenes.
+    """
+    file = Path(path)
+    if not file.exists():
+        builtin = builtin_scene_text(str(path))
+        if builtin is not None:
+            return builtin
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return file.read_text(encoding="utf-8")
     except OSError as error:
-        raise ConfigError(f"cannot read scene file {str(path)!r}: {error.strerror or error}") from error
+        names = ", ".join(BUILTIN_SCENES)
+        raise ConfigError(
+            f"cannot read scene file {str(path)!r}: {error.strerror or error} (packaged scenes: {names})"
+        ) from error
 
 
 class Simulator:

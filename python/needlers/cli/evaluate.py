@@ -19,6 +19,7 @@ from rich.progress import (
 )
 
 from needlers.cli._errors import exit_on_error
+from needlers.cli._options import SCENE_HELP
 from needlers.evaluate import EvaluationSummary
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.simulation import read_scene_file
@@ -70,7 +71,8 @@ def print_results(console: Console, summary: EvaluationSummary) -> None:
 def evaluate(
     model: Annotated[Path, typer.Option(help="Saved ELM (<path>.npz + <path>.json).")],
     scene: Annotated[
-        Path | None, typer.Option(help="Scene TOML merged over the built-in default scene.")
+        Path | None,
+        typer.Option(help=SCENE_HELP),
     ] = None,
     workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
     out: Annotated[Path, typer.Option(help="Results folder (runs/ inside it is kept for resuming).")] = Path(

@@ -9,8 +9,10 @@ from typing import Annotated
 import typer
 
 from needlers.cli._errors import exit_on_error
+from needlers.cli._options import SCENE_HELP
 from needlers.dataset.generate import default_trajectories, resolve_scene_toml
 from needlers.dataset.generate import generate as run_generate
+from needlers.simulation import read_scene_file
 
 _GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
@@ -36,7 +38,7 @@ def generate(
     seed: Annotated[int, typer.Option(help="Base seed; each trajectory's noise seed derives from it.")] = 0,
     scene: Annotated[
         Path | None,
-        typer.Option(help="Scene TOML overriding the built-in defaults.", exists=True, dir_okay=False),
+        typer.Option(help=SCENE_HELP),
     ] = None,
     workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
     out: Annotated[Path | None, typer.Option(help="Output folder (default datasets/<name>).")] = None,
@@ -53,7 +55,7 @@ def generate(
     """Simulate straight insertions to a grid of endpoints and store one row per control step."""
     counts = _grid(grid)
     with exit_on_error():
-        scene_text = scene.read_text(encoding="utf-8") if scene is not None else None
+        scene_text = read_scene_file(scene) if scene is not None else None
         trajectories = None
         if counts is not None or depth_mm is not None:
             trajectories = default_trajectories(

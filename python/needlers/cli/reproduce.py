@@ -9,8 +9,10 @@ import typer
 from rich.console import Console
 
 from needlers.cli._errors import exit_on_error
+from needlers.cli._options import SCENE_HELP
 from needlers.cli.evaluate import print_results, progress_bar
 from needlers.pipeline import reproduce as run_reproduce
+from needlers.simulation import read_scene_file
 from needlers.training import PAPER_TEST_RMSE_MM
 
 
@@ -27,6 +29,10 @@ def reproduce(
         typer.Option(
             help="Dataset folder (default datasets/straight, or datasets/straight-quick with --quick)."
         ),
+    ] = None,
+    scene: Annotated[
+        Path | None,
+        typer.Option(help=SCENE_HELP),
     ] = None,
     overwrite: Annotated[
         bool, typer.Option(help="Regenerate a dataset folder made with another configuration.")
@@ -50,6 +56,7 @@ def reproduce(
             workers=workers,
             quick=quick,
             dataset=dataset,
+            scene_toml=read_scene_file(scene) if scene is not None else None,
             overwrite=overwrite,
             on_stage=on_stage,
             on_run=on_run,

@@ -11,6 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from needlers.cli._errors import exit_on_error
+from needlers.cli._options import SCENE_HELP
 from needlers.runs import RunSummary, default_run_folder
 from needlers.runs import simulate as run_simulate
 from needlers.simulation import read_scene_file
@@ -66,7 +67,8 @@ def simulate(
     ] = 0.0,
     seed: Annotated[int, typer.Option(help="Seed of the target noise.")] = 0,
     scene: Annotated[
-        Path | None, typer.Option(help="Scene TOML merged over the built-in default scene.")
+        Path | None,
+        typer.Option(help=SCENE_HELP),
     ] = None,
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<timestamp>-<run>).")] = None,
     open_loop: Annotated[

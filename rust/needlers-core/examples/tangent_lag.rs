@@ -4,7 +4,8 @@
 //! difference, the share of steps that refactorised and the mean and median step times.
 //!
 //! Run: `cargo run --release -p needlers-core --example tangent_lag -- [x_mm y_mm z_mm]`, with
-//! `TOL_RAD` (default 1e-3) and `CURVE_MM` (sine overlay along x, default 0). `PERTURB_M=d` is
+//! `TOL_RAD` (default 1e-3), `CURVE_MM` (sine overlay along x, default 0) and `SCENE=file.toml`
+//! (keys over the default scene). `PERTURB_M=d` is
 //! the control experiment: both runs refactorise every step and the second one's target is moved
 //! by `d` (m) along x, which shows how far the closed loop itself amplifies a round-off-sized
 //! difference.
@@ -33,17 +34,16 @@ fn main() -> needlers_core::Result<()> {
     };
     let tol = env_f64("TOL_RAD", 1e-3);
     let amplitude_m = 1e-3 * env_f64("CURVE_MM", 0.0);
-    let exact_config =
-        SceneConfig::from_toml_with_defaults("[simulation]\ntangent_max_rotation_rad = 0.0\n")?;
+    let scene = match std::env::var("SCENE") {
+        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Err(_) => SceneConfig::default_scene()?,
+    };
+    let mut exact_config = scene.clone();
+    exact_config.simulation.tangent_max_rotation_rad = 0.0;
     let perturb_m = env_f64("PERTURB_M", 0.0);
     let from = env_f64("PRINT_FROM", 0.0) as usize;
-    let lagged_config = if perturb_m != 0.0 {
-        exact_config.clone()
-    } else {
-        SceneConfig::from_toml_with_defaults(&format!(
-            "[simulation]\ntangent_max_rotation_rad = {tol:e}\n"
-        ))?
-    };
+    let mut lagged_config = scene;
+    lagged_config.simulation.tangent_max_rotation_rad = if perturb_m != 0.0 { 0.0 } else { tol };
     let mut exact = Insertion::new(exact_config.clone())?;
     let mut lagged = Insertion::new(lagged_config.clone())?;
     let mut exact_ctl = InverseController::new(&exact_config)?;
@@ -113,6 +113,23 @@ fn main() -> needlers_core::Result<()> {
                 rl.tip_axial_force_n
             );
         }
+    }
+    if let Some((node, d)) = exact
+        .tissue()
+        .positions()
+        .iter()
+        .zip(lagged.tissue().positions())
+        .map(|(a, b)| (a - b).norm())
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+    {
+        let rest = exact.tissue().mesh().nodes()[node];
+        println!(
+            "final largest tissue difference {d:.3e} m at node {node}, rest {:?} mm, exact {:?} mm, kept {:?} mm",
+            (1e3 * rest).as_slice(),
+            (1e3 * exact.tissue().positions()[node]).as_slice(),
+            (1e3 * lagged.tissue().positions()[node]).as_slice()
+        );
     }
     let (f, r) = lagged.tissue().factorization_counts();
     let stats = |v: &mut Vec<f64>| {

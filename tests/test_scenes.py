@@ -1,0 +1,55 @@
+"""Packaged scenes by name, and what a missing scene file tells the user."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import tomllib
+from typer.testing import CliRunner
+
+from needlers.cli import app
+from needlers.errors import ConfigError, InvalidParameterError
+from needlers.pipeline import reproduce
+from needlers.scenes import BUILTIN_SCENES, builtin_scene_text
+from needlers.simulation import Simulator, read_scene_file
+
+runner = CliRunner()
+
+
+def test_the_steerable_scene_resolves_by_name_over_the_defaults() -> None:
+    assert "steerable" in BUILTIN_SCENES
+    resolved = tomllib.loads(Simulator(read_scene_file("steerable")).scene_toml)
+    assert resolved["needle"]["radius_m"] == pytest.approx(0.001)
+    assert resolved["tissue"]["young_pa"] == pytest.approx(10_000.0)
+    assert resolved["controller"]["lookahead_weight"] == 0.0
+    # Keys the file leaves alone keep the default scene's values.
+    assert resolved["interaction"]["puncture_force_n"] == pytest.approx(0.3)
+
+
+def test_a_file_of_the_same_name_wins_over_the_packaged_scene(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("steerable").write_text("[tissue]\nyoung_pa = 20000.0\n", encoding="utf-8")
+    assert read_scene_file("steerable") == "[tissue]\nyoung_pa = 20000.0\n"
+
+
+def test_an_unknown_scene_names_the_file_and_the_packaged_scenes() -> None:
+    assert builtin_scene_text("no-such-scene") is None
+    with pytest.raises(ConfigError, match=r"no-such-scene.*packaged scenes: steerable"):
+        read_scene_file("no-such-scene")
+
+
+def test_generate_reports_a_missing_scene_file_without_writing(tmp_path: Path) -> None:
+    out = tmp_path / "data"
+    result = runner.invoke(app, ["generate", "--scene", "missing.toml", "--out", str(out)])
+    assert result.exit_code == 1
+    assert "missing.toml" in result.output
+    assert not out.exists()
+
+
+def test_reproduce_refuses_a_scene_with_quick(tmp_path: Path) -> None:
+    with pytest.raises(InvalidParameterError, match="scene_toml"):
+        reproduce(tmp_path / "results", quick=True, scene_toml="[tissue]\nyoung_pa = 20000.0\n")
+    assert not (tmp_path / "results").exists()
