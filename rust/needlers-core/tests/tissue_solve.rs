@@ -3,7 +3,9 @@
 
 use nalgebra::{Rotation3, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
-use needlers_core::tissue::{Material, Rayleigh, StaticLoad, TangentRefresh, Tissue};
+use needlers_core::tissue::{
+    Material, Rayleigh, StaticLoad, StaticSolution, TangentRefresh, Tissue,
+};
 use needlers_core::NeedlersError;
 
 /// Default foam block (100 x 100 x 140 mm), coarse grid; bottom and sides fixed.
@@ -100,10 +102,10 @@ fn corotational_static_is_rotation_invariant() {
     assert!(u_max > 1e-3, "load too small to be nonlinear: {u_max:e} m");
 }
 
-#[test]
-fn damped_dynamics_settle_to_the_static_solution() {
+/// A damped 2 x 2 x 3 block under a centre load of `newtons`, with its co-rotational static solution.
+fn damped_block_under_load(newtons: f64) -> (Tissue, Vec<Vector3<f64>>, StaticSolution) {
     let (mesh, fixed) = foam_block([2, 2, 3]);
-    let f = centre_load(&mesh, 0.3);
+    let f = centre_load(&mesh, newtons);
     let rayleigh = Rayleigh {
         mass: 0.1,
         stiffness: 0.02,
@@ -112,27 +114,14 @@ fn damped_dynamics_settle_to_the_static_solution() {
     let stat = tissue
         .solve_static_corotational(&StaticLoad::forces(f.clone()), 1e-13, 200)
         .unwrap();
-    let mut steps = 0;
-    loop {
-        tissue.step(0.01, &f).unwrap();
-        steps += 1;
-        let v_max = tissue
-            .velocities()
-            .iter()
-            .map(|v| v.norm())
-            .fold(0.0, f64::max);
-        if v_max < 1e-12 || steps == 3000 {
-            break;
-        }
-    }
-    let rest = tissue.mesh().nodes().to_vec();
-    let u: Vec<_> = tissue
-        .positions()
-        .iter()
-        .zip(&rest)
-        .map(|(x, r)| x - r)
-        .collect();
-    let err = rel_diff(&u, &stat.displacements);
+    (tissue, f, stat)
+}
+
+#[test]
+fn damped_dynamics_settle_to_the_static_solution() {
+    let (mut tissue, f, stat) = damped_block_under_load(0.3);
+    let steps = settle(&mut tissue, &f);
+    let err = rel_diff(&displacements(&tissue), &stat.displacements);
     assert!(
         err < 1e-8,
         "after {steps} steps the dynamic state differs by {err:e}"
@@ -150,14 +139,7 @@ fn quasi_static_steps_converge_to_the_static_solution() {
     for _ in 0..60 {
         tissue.quasi_static_step(&f).unwrap();
     }
-    let rest = tissue.mesh().nodes().to_vec();
-    let u: Vec<_> = tissue
-        .positions()
-        .iter()
-        .zip(&rest)
-        .map(|(x, r)| x - r)
-        .collect();
-    let err = rel_diff(&u, &stat.displacements);
+    let err = rel_diff(&displacements(&tissue), &stat.displacements);
     assert!(err < 1e-10, "quasi-static iterate differs by {err:e}");
 }
 
@@ -325,6 +307,16 @@ fn bad_inputs_are_rejected() {
     ));
 }
 
+/// Node displacements from the rest positions (m).
+fn displacements(tissue: &Tissue) -> Vec<Vector3<f64>> {
+    tissue
+        .positions()
+        .iter()
+        .zip(tissue.mesh().nodes())
+        .map(|(x, r)| x - r)
+        .collect()
+}
+
 /// Steps `tissue` under `f` until it is at rest (or 3000 steps); returns the step count.
 fn settle(tissue: &mut Tissue, f: &[Vector3<f64>]) -> usize {
     for steps in 1..=3000 {
@@ -345,16 +337,7 @@ fn settle(tissue: &mut Tissue, f: &[Vector3<f64>]) -> usize {
 fn lagged_tangent_settles_to_the_same_static_solution() {
     // The forces always use the current rotations, so a step matrix kept from the rest state is
     // only a different tangent: the damped dynamics must still come to rest at the static solution.
-    let (mesh, fixed) = foam_block([2, 2, 3]);
-    let f = centre_load(&mesh, 10.0);
-    let rayleigh = Rayleigh {
-        mass: 0.1,
-        stiffness: 0.02,
-    };
-    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, rayleigh).unwrap();
-    let stat = tissue
-        .solve_static_corotational(&StaticLoad::forces(f.clone()), 1e-13, 200)
-        .unwrap();
+    let (mut tissue, f, stat) = damped_block_under_load(10.0);
     tissue
         .set_tangent_refresh(TangentRefresh::WhenRotated {
             max_rotation_rad: 1.0,
@@ -366,13 +349,7 @@ fn lagged_tangent_settles_to_the_same_static_solution() {
         (1, steps as u64 - 1),
         "one factorisation, then reuses"
     );
-    let rest = tissue.mesh().nodes().to_vec();
-    let u: Vec<_> = tissue
-        .positions()
-        .iter()
-        .zip(&rest)
-        .map(|(x, r)| x - r)
-        .collect();
+    let u = displacements(&tissue);
     let largest = u.iter().map(|d| d.norm()).fold(0.0, f64::max);
     assert!(
         largest > 1e-3,
