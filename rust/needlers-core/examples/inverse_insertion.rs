@@ -3,7 +3,7 @@
 //!
 //! Run: `cargo run --release -p needlers-core --example inverse_insertion -- [x_mm y_mm z_mm]`.
 //! `CURVE_MM=a` adds a sine overlay of amplitude `a` mm along x (the evaluation's curved
-//! trajectories); `ALIGN=1` aligns the needle with the chord first; `SCENE=file.toml`
+//! trajectories), along y with `CURVE_AXIS=y`; `ALIGN=1` aligns the needle with the chord first; `SCENE=file.toml`
 //! overrides the default scene.
 
 use nalgebra::Vector3;
@@ -36,11 +36,15 @@ fn main() -> needlers_core::Result<()> {
         .and_then(|v| v.parse().ok())
         .unwrap_or(0.0)
         * 1e-3;
+    let axis = match std::env::var("CURVE_AXIS").as_deref() {
+        Ok("y") => Vector3::y(),
+        _ => Vector3::x(),
+    };
     let length = end.norm();
     let path = |s: f64| -> Vector3<f64> {
         let at = |s: f64| {
             end * (s / length)
-                + Vector3::x() * amplitude_m * (std::f64::consts::PI * s / length).sin()
+                + axis * amplitude_m * (std::f64::consts::PI * s / length).sin()
         };
         if s <= length {
             at(s)
