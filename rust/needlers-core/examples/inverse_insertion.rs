@@ -3,8 +3,10 @@
 //!
 //! Run: `cargo run --release -p needlers-core --example inverse_insertion -- [x_mm y_mm z_mm]`.
 //! `CURVE_MM=a` adds a sine overlay of amplitude `a` mm along x (the evaluation's curved
-//! trajectories), along y with `CURVE_AXIS=y`; `ALIGN=1` aligns the needle with the chord first; `SCENE=file.toml`
-//! overrides the default scene.
+//! trajectories), along y with `CURVE_AXIS=y`; `ALIGN=1` aligns the needle with the chord
+//! first; `SCENE=file.toml` overrides the default scene; `VERBOSE=1` adds the lateral
+//! sensitivities to the periodic lines. At the end it prints the largest foam node
+//! displacement and entry gap over the run, and the final tip error.
 
 use nalgebra::Vector3;
 use needlers_core::control::InverseController;
@@ -43,8 +45,7 @@ fn main() -> needlers_core::Result<()> {
     let length = end.norm();
     let path = |s: f64| -> Vector3<f64> {
         let at = |s: f64| {
-            end * (s / length)
-                + axis * amplitude_m * (std::f64::consts::PI * s / length).sin()
+            end * (s / length) + axis * amplitude_m * (std::f64::consts::PI * s / length).sin()
         };
         if s <= length {
             at(s)
@@ -57,14 +58,23 @@ fn main() -> needlers_core::Result<()> {
     let lookahead = controller.lookahead_m();
     let steps = (end.norm() / (speed * sim.dt_s())).ceil() as usize;
     let (mut sum2, mut n) = (0.0, 0usize);
+    let mut final_err = 0.0;
     let mut times = Vec::new();
+    // Largest displacement of any foam node and largest entry gap over the run (m).
+    let (mut max_tissue_m, mut max_gap_m) = (0.0f64, 0.0f64);
     for k in 0..steps {
         let s = ((k + 1) as f64 * speed * sim.dt_s()).min(end.norm());
         let target = path(s);
         let ahead = path(s + lookahead);
         let (r, c) = controller.step_along(&mut sim, &target, Some(&ahead))?;
         times.push(c.time_s);
+        max_gap_m = max_gap_m.max(c.sensitivities.entry_gap_m.norm());
+        let tissue = sim.tissue();
+        for (x, x0) in tissue.positions().iter().zip(tissue.mesh().nodes()) {
+            max_tissue_m = max_tissue_m.max((x - x0).norm());
+        }
         let err = (r.tip_position_m - target).norm();
+        final_err = err;
         if r.punctured {
             sum2 += err * err;
             n += 1;
@@ -88,9 +98,26 @@ fn main() -> needlers_core::Result<()> {
                 1e3 * c.time_s,
                 1e3 * r.timings.total_s()
             );
+            if std::env::var("VERBOSE").is_ok() {
+                let sens = &c.sensitivities;
+                println!(
+                    "      J_tip xx {:+.3e} J_dir xx {:+.3} 1/m  J_ent x {:+.3e}  tip dir x {:+.4}  ahead x {:7.3} mm",
+                    sens.tip_jacobian[(0, 0)],
+                    sens.tip_direction_jacobian[(0, 0)],
+                    sens.entry_jacobian[(0, 0)],
+                    sens.predicted_tip_direction.x,
+                    1e3 * ahead.x
+                );
+            }
         }
     }
     times.sort_by(f64::total_cmp);
+    println!(
+        "largest foam node displacement {:.2} mm, largest entry gap {:.2} mm, final tip error {:.1} um",
+        1e3 * max_tissue_m,
+        1e3 * max_gap_m,
+        1e6 * final_err
+    );
     println!(
         "RMSE {:.1} um over {} punctured steps; median command {:.3} ms",
         1e6 * (sum2 / n.max(1) as f64).sqrt(),
