@@ -87,8 +87,8 @@ def reproduce(
 
     ``scene_toml`` (keys over the default scene) is used by all three stages; it cannot be combined with
     ``quick``, which has its own coarse scene. ``dataset`` defaults to ``datasets/straight``
-    (``datasets/straight-quick`` with ``quick``); a dataset
-    folder made with another configuration is refused unless ``overwrite=True``, which regenerates it;
+    (``datasets/straight-quick`` with ``quick``); a dataset folder made with another configuration is
+    refused unless ``overwrite=True``, which regenerates it;
     ``on_stage(message)`` reports each stage; ``on_run`` is passed to the evaluation; ``progress``
     shows the dataset generation's progress bar.
     """
