@@ -1,13 +1,15 @@
-//! Lagged tangent against the exact refactor-every-step solver: two inverse-controlled insertions
-//! toward the same endpoint (mm) run side by side, one refactorising every step, one keeping its
-//! factorisation until an element turns by more than `TOL_RAD`; prints the largest tip-position
-//! difference, the share of steps that refactorised and the mean and median step times.
+//! The kept tangent against the exact refactor-every-step solver: two inverse-controlled insertions
+//! toward the same endpoint (mm) run side by side, the needle first aligned with the chord as in the
+//! rollout; one refactorises every step, the other keeps its factorisation until an element turns by
+//! more than `TOL_RAD`. Prints the largest tip and tissue-node differences, the share of steps that
+//! refactorised, each run's tip RMSE and the step times.
 //!
-//! Run: `cargo run --release -p needlers-core --example tangent_lag -- [x_mm y_mm z_mm]`, with
-//! `TOL_RAD` (default 1e-3), `CURVE_MM` (sine overlay along x, default 0) and `SCENE=file.toml`
-//! (keys over the default scene). `PERTURB_M=d` is
-//! the control experiment: both runs refactorise every step and the second one's target is moved
-//! by `d` (m) along x, which shows how far the closed loop itself amplifies a round-off-sized
+//! Run: `cargo run --release -p needlers-core --example tangent_lag -- [x_mm y_mm z_mm]`. Environment:
+//! `TOL_RAD` (default: the scene's `simulation.tangent_max_rotation_rad`), `CURVE_MM` (sine overlay
+//! along x, default 0), `SCENE=file.toml` (keys over the default scene), `PRINT_FROM=k` (print every
+//! step for 20 steps from step k, then every 10th; default every 100th and the last 25).
+//! `PERTURB_M=d` is the control experiment: both runs refactorise every step and the second one's
+//! target is moved by `d` (m) along x, which shows how far the closed loop itself amplifies a small
 //! difference.
 
 use nalgebra::Vector3;
@@ -32,16 +34,17 @@ fn main() -> needlers_core::Result<()> {
     } else {
         Vector3::new(0.0, 0.0, 0.11)
     };
-    let tol = env_f64("TOL_RAD", 1e-3);
+
     let amplitude_m = 1e-3 * env_f64("CURVE_MM", 0.0);
     let scene = match std::env::var("SCENE") {
         Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
         Err(_) => SceneConfig::default_scene()?,
     };
+    let tol = env_f64("TOL_RAD", scene.simulation.tangent_max_rotation_rad);
     let mut exact_config = scene.clone();
     exact_config.simulation.tangent_max_rotation_rad = 0.0;
     let perturb_m = env_f64("PERTURB_M", 0.0);
-    let from = env_f64("PRINT_FROM", 0.0) as usize;
+    let from = env_f64("PRINT_FROM", f64::INFINITY) as usize;
     let mut lagged_config = scene;
     lagged_config.simulation.tangent_max_rotation_rad = if perturb_m != 0.0 { 0.0 } else { tol };
     let mut exact = Insertion::new(exact_config.clone())?;
@@ -100,7 +103,7 @@ fn main() -> needlers_core::Result<()> {
         if k % 100 == 0
             || (k >= from && k % 10 == 0)
             || k + 25 >= steps
-            || (from..from + 20).contains(&k)
+            || (from..from.saturating_add(20)).contains(&k)
         {
             println!(
                 "step {k:4}: tip difference {:.3e} m, largest tissue node difference {tissue_d:.3e} m; tips {:?} {:?} mm, rows {} {}, axial {:.4} {:.4}",
