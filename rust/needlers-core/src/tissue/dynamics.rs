@@ -152,7 +152,7 @@ impl Tissue {
             self.tangent.factorised(c_m, c_k, &self.rotations);
             t2
         } else {
-            self.tangent.reuses += 1;
+            self.tangent.reused();
             Instant::now()
         };
         let t3 = Instant::now();

@@ -163,7 +163,7 @@ impl Tissue {
     /// `(factorisations, reuses)`: dynamic steps that factorised their matrix and steps that
     /// reused the previous factorisation, since the tissue was built.
     pub fn factorization_counts(&self) -> (u64, u64) {
-        (self.tangent.factorizations, self.tangent.reuses)
+        self.tangent.counts()
     }
 
     /// The mesh (rest configuration).

@@ -53,9 +53,9 @@ pub(crate) struct TangentState {
     /// `(c_M, c_K)` of the factorised matrix; `None` when there is no reusable factorisation.
     coefficients: Option<(f64, f64)>,
     /// Factorisations done by the dynamic step since the tissue was built.
-    pub(crate) factorizations: u64,
+    factorizations: u64,
     /// Steps that reused a factorisation.
-    pub(crate) reuses: u64,
+    reuses: u64,
 }
 
 impl TangentState {
@@ -84,6 +84,16 @@ impl TangentState {
             self.rotations.clear();
             self.rotations.extend_from_slice(rotations);
         }
+    }
+
+    /// Records a step that kept the factorisation.
+    pub(crate) fn reused(&mut self) {
+        self.reuses += 1;
+    }
+
+    /// `(factorisations, reuses)` since the tissue was built.
+    pub(crate) fn counts(&self) -> (u64, u64) {
+        (self.factorizations, self.reuses)
     }
 
     /// Forgets the factorisation (another matrix was factorised into the same buffers, or the
