@@ -140,6 +140,7 @@ def report_row(report: StepReport) -> dict[str, Any]:
         "shaft_blocks": report.shaft_blocks,
         **{name: float(getattr(report, name)) for name in _FORCES},
         "max_bilateral_residual_m": float(report.max_bilateral_residual_m),
+        "interface_gap_m": float(report.interface_gap_m),
         "solver_iterations": report.solver_iterations,
     }
     for stage, seconds in report.timings.items():

@@ -70,6 +70,7 @@ class StepReport:
     shaft_axial_force_n: float
     shaft_lateral_force_n: float
     max_bilateral_residual_m: float
+    interface_gap_m: float
     solver_iterations: int
     tissue_refactorized: bool
     timings: dict[str, float]

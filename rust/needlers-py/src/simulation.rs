@@ -112,6 +112,7 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     d.set_item("shaft_axial_force_n", r.shaft_axial_force_n)?;
     d.set_item("shaft_lateral_force_n", r.shaft_lateral_force_n)?;
     d.set_item("max_bilateral_residual_m", r.max_bilateral_residual_m)?;
+    d.set_item("interface_gap_m", r.interface_gap_m)?;
     d.set_item("solver_iterations", r.solver_iterations)?;
     let t = &r.timings;
     let timings = PyDict::new(py);

@@ -212,8 +212,8 @@ impl Insertion {
         Ok(false)
     }
 
-    /// Largest gap (m) of a row held exactly, against the compliance without the series
-    /// regularisation: the solver's residual plus what the series compliance lets through.
+    /// Largest residual (m) of a held row: its gap minus the interface's elastic stretch
+    /// (`delta - c lambda`), i.e. how far the solve is from the law.
     fn physical_bilateral_residual(&self, solve: &SolveReport) -> f64 {
         let w = &self.work;
         let delta = self.solver.delta();
@@ -225,9 +225,23 @@ impl Insertion {
         for b in &w.blocks {
             for k in 0..b.law.rows() {
                 if b.law.is_bilateral_row(k) {
-                    let gap = delta[r + k] - w.series_compliance * w.lambda[r + k];
+                    let gap = delta[r + k] - w.row_compliance[r + k] * w.lambda[r + k];
                     worst = worst.max(gap.abs());
                 }
+            }
+            r += b.law.rows();
+        }
+        worst
+    }
+
+    /// Largest `|c lambda|` (m) over the lateral rows (see [`StepReport::interface_gap_m`]).
+    fn interface_gap_m(&self) -> f64 {
+        let w = &self.work;
+        let mut worst = 0.0_f64;
+        let mut r = 0;
+        for b in &w.blocks {
+            for k in 1..b.law.rows() {
+                worst = worst.max((w.row_compliance[r + k] * w.lambda[r + k]).abs());
             }
             r += b.law.rows();
         }
@@ -263,6 +277,7 @@ impl Insertion {
             shaft_axial_force_n: f.shaft_axial,
             shaft_lateral_force_n: f.shaft_lateral,
             max_bilateral_residual_m: self.physical_bilateral_residual(solve),
+            interface_gap_m: self.interface_gap_m(),
             solve_method: (!self.work.lambda.is_empty()).then_some(solve.method),
             solver_iterations: solve.iterations,
             tissue_refactorized: self.tissue.last_step_timings().refactorized,

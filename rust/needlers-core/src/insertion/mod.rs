@@ -16,6 +16,7 @@
 mod build;
 mod finish;
 mod frame;
+mod interface;
 mod material;
 mod report;
 mod rows;
@@ -24,6 +25,10 @@ mod sensitivity;
 mod step;
 
 pub use frame::frame_around;
+pub use interface::{
+    across_size_m, node_line_lateral_factor, Interface, MAX_CALIBRATED_POISSON,
+    NODE_LINE_AXIAL_FACTOR,
+};
 pub use material::MaterialPoint;
 pub use report::{StageTimings, StepReport};
 pub use rows::BlockKind;

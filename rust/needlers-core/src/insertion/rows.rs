@@ -34,6 +34,11 @@ pub struct Block {
     pub material: MaterialPoint,
     /// Row directions (unit, world).
     pub frame: [Vector3<f64>; 3],
+    /// Tip path length (m, from the entry point) of the needle point.
+    pub path_m: f64,
+    /// Length of needle (m) the block stands for: its share of the inserted length, split at the
+    /// midpoints between neighbouring blocks (0 before puncture).
+    pub length_m: f64,
 }
 
 /// Up to 12 non-zeros of one Jacobian row.

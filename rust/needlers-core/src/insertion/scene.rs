@@ -3,6 +3,7 @@
 use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 
 use super::build::{build_needle, build_tissue};
+use super::interface::Interface;
 use super::material::MaterialPoint;
 use super::rows::{Block, SparseRow};
 use crate::constraints::{ConstraintSolver, Law, SolveReport};
@@ -60,10 +61,11 @@ pub(crate) struct StepWork {
     pub(crate) rows_ptr: Vec<usize>,
     pub(crate) rows_idx: Vec<usize>,
     pub(crate) rows_val: Vec<f64>,
-    /// Compliance (m/N), the series compliance included.
+    /// Compliance (m/N), the interface compliance included.
     pub(crate) w: DMatrix<f64>,
-    /// Series compliance added to every diagonal entry of `w` (m/N).
-    pub(crate) series_compliance: f64,
+    /// Interface compliance of each row (m/N), on the diagonal of `w` (0 for the tip's axial row
+    /// and the contact rows, which the mesh alone resolves).
+    pub(crate) row_compliance: Vec<f64>,
     /// Free violations without base motion (m).
     pub(crate) delta_free: Vec<f64>,
     /// Free violations with the nominal base motion of [`Insertion::begin_step_with`] (m).
@@ -98,6 +100,7 @@ pub struct Insertion {
     pub(crate) tissue: Tissue,
     pub(crate) needle: Needle,
     pub(crate) solver: ConstraintSolver,
+    pub(crate) interface: Interface,
     pub(crate) rcm_m: Vector3<f64>,
     pub(crate) interaction: Interaction,
     pub(crate) work: StepWork,
@@ -141,11 +144,17 @@ impl Insertion {
             *f = g * (share * node_mass);
         }
         let solver = ConstraintSolver::new(config.solver_settings())?;
+        let interface = Interface::new(
+            config.tissue.young_pa,
+            config.tissue.poisson,
+            config.needle.radius_m,
+        )?;
         Ok(Self {
             config,
             tissue,
             needle,
             solver,
+            interface,
             rcm_m: Vector3::zeros(),
             interaction: Interaction::default(),
             work: StepWork::default(),

@@ -23,9 +23,6 @@ use crate::constraints::{Law, SolveReport};
 use crate::error::{NeedlersError, Result};
 use crate::needle::centreline_point_of;
 
-/// Series compliance of every constraint row, relative to the largest diagonal entry of `W`.
-const CONSTRAINT_COMPLIANCE: f64 = 1e-6;
-
 /// Tip height above the surface (m) from which the contact row is included before puncture.
 const CONTACT_MARGIN_M: f64 = 0.002;
 
@@ -125,6 +122,8 @@ impl Insertion {
                         s: 1.0,
                         material,
                         frame: [-Vector3::z(), Vector3::x(), Vector3::y()],
+                        path_m: 0.0,
+                        length_m: 0.0,
                     });
                 }
             }
@@ -144,6 +143,8 @@ impl Insertion {
                 s: 1.0,
                 material,
                 frame: frame_around(&tip_dir),
+                path_m: inter.tip_path_m,
+                length_m: 0.0,
             });
         }
         for c in &inter.couplings {
@@ -167,8 +168,11 @@ impl Insertion {
                 s: proj.s,
                 material: c.material,
                 frame: frame_around(&point.tangent.into_inner()),
+                path_m: c.path_m,
+                length_m: 0.0,
             });
         }
+        share_inserted_length(blocks, inter.tip_path_m);
         Ok(())
     }
 
@@ -253,15 +257,12 @@ impl Insertion {
                 w.w[(r, c)] = h2 * v;
             }
         }
-        // Constraint compliance (SOFA's constraint "compliance"): coupling points closer than the
-        // mesh resolution make rows nearly dependent (points in one linear tetrahedron on a stiff
-        // needle), and the forces along those near-null directions would be set by round-off.
-        // A series compliance of 1e-6 of the largest diagonal entry bounds them; it leaves a
-        // residual of that compliance times the force (nanometres at the thresholds' forces).
-        let max_diag = (0..m).map(|i| w.w[(i, i)]).fold(0.0, f64::max);
-        w.series_compliance = CONSTRAINT_COMPLIANCE * max_diag;
-        for i in 0..m {
-            w.w[(i, i)] += w.series_compliance;
+        let mut compliance = std::mem::take(&mut w.row_compliance);
+        self.interface_compliance(&mut compliance)?;
+        let w = &mut self.work;
+        w.row_compliance = compliance;
+        for (i, c) in w.row_compliance.iter().enumerate() {
+            w.w[(i, i)] += c;
         }
         // Exact symmetry (the two triangles differ by round-off only).
         for c in 0..m {
@@ -269,6 +270,40 @@ impl Insertion {
                 let avg = 0.5 * (w.w[(r, c)] + w.w[(c, r)]);
                 w.w[(r, c)] = avg;
                 w.w[(c, r)] = avg;
+            }
+        }
+        Ok(())
+    }
+
+    /// Interface compliance of every row (m/N) into `out`: the near field of the needle's wall,
+    /// in series with every shaft row and the tip's lateral rows (see `interface`). The tip's
+    /// axial (cutting) row and the surface contact press on the mesh directly (0).
+    fn interface_compliance(&self, out: &mut Vec<f64>) -> Result<()> {
+        out.clear();
+        let mesh = self.tissue.mesh();
+        let x_now = self.tissue.positions();
+        for block in &self.work.blocks {
+            if block.kind == BlockKind::TipContact {
+                out.extend(std::iter::repeat_n(0.0, block.law.rows()));
+                continue;
+            }
+            let corners = mesh.tets()[block.material.tet].map(|n| x_now[n]);
+            // Below a needle diameter the line-load picture no longer holds (just after puncture).
+            let length = block.length_m.max(2.0 * self.interface.needle_radius_m);
+            let tangent = block.frame[0];
+            for (k, dir) in block.frame[..block.law.rows()].iter().enumerate() {
+                let axial = k == 0;
+                if axial && block.kind == BlockKind::TipCutting {
+                    // The tip's end presses on the tissue ahead: a point load the mesh carries.
+                    out.push(0.0);
+                    continue;
+                }
+                let row = (!axial).then_some(dir);
+                let weights = &block.material.weights;
+                let r_eq = self
+                    .interface
+                    .equivalent_radius_m(&corners, weights, &tangent, row);
+                out.push(self.interface.row_compliance(r_eq, length, axial)?);
             }
         }
         Ok(())
@@ -351,5 +386,26 @@ impl Insertion {
             }
             other => other,
         }
+    }
+}
+
+/// Splits the inserted length `[0, tip_path_m]` among the blocks at the midpoints between
+/// neighbours along the path: the entry point takes the needle down to halfway to the next
+/// point, the tip the stretch back to halfway to the previous one.
+fn share_inserted_length(blocks: &mut [Block], tip_path_m: f64) {
+    let mut order: Vec<usize> = (0..blocks.len()).collect();
+    order.sort_by(|&a, &b| blocks[a].path_m.total_cmp(&blocks[b].path_m));
+    for (k, &i) in order.iter().enumerate() {
+        let p = blocks[i].path_m;
+        let lo = if k == 0 {
+            0.0
+        } else {
+            0.5 * (p + blocks[order[k - 1]].path_m)
+        };
+        let hi = match order.get(k + 1) {
+            Some(&next) => 0.5 * (p + blocks[next].path_m),
+            None => tip_path_m.max(p),
+        };
+        blocks[i].length_m = hi - lo;
     }
 }
