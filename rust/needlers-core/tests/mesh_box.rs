@@ -172,10 +172,96 @@ fn bad_box_parameters_are_rejected() {
         ([1.0, f64::NAN, 1.0], [1, 1, 1], "size_m[1]"),
         ([1.0, 1.0, -2.0], [1, 1, 1], "size_m[2]"),
         ([1.0, 1.0, 1.0], [1, 0, 1], "cells[1]"),
+        ([1.0, 1.0, 1.0], [100, 100, 100], "cells"),
     ] {
         match box_mesh(size, cells) {
             Err(NeedlersError::InvalidParameter { name: got, .. }) => assert_eq!(got, name),
             other => panic!("expected InvalidParameter for {name}, got {other:?}"),
+        }
+    }
+}
+
+/// The uniform mesher as it was before box grids could be graded, kept verbatim as the reference
+/// that `box_mesh` must still reproduce bit for bit.
+fn reference_uniform_mesh(
+    size_m: [f64; 3],
+    cells: [usize; 3],
+) -> (Vec<Vector3<f64>>, Vec<[usize; 4]>) {
+    use needlers_core::mesh::signed_volume;
+    let [nx, ny, nz] = cells;
+    let node = |i: usize, j: usize, k: usize| i + (nx + 1) * (j + (ny + 1) * k);
+    let mut nodes = Vec::new();
+    for k in 0..=nz {
+        for j in 0..=ny {
+            for i in 0..=nx {
+                nodes.push(Vector3::new(
+                    size_m[0] * (i as f64 / nx as f64 - 0.5),
+                    size_m[1] * (j as f64 / ny as f64 - 0.5),
+                    size_m[2] * (k as f64 / nz as f64),
+                ));
+            }
+        }
+    }
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
+    let mut tets = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let flip = [2 * i + 1 < nx, 2 * j + 1 < ny, false];
+                let start = [
+                    if flip[0] { i + 1 } else { i },
+                    if flip[1] { j + 1 } else { j },
+                    k,
+                ];
+                for perm in perms {
+                    let mut corner = start;
+                    let mut path = [node(start[0], start[1], start[2]); 4];
+                    for (step, &axis) in perm.iter().enumerate() {
+                        if flip[axis] {
+                            corner[axis] -= 1;
+                        } else {
+                            corner[axis] += 1;
+                        }
+                        path[step + 1] = node(corner[0], corner[1], corner[2]);
+                    }
+                    if signed_volume(path.map(|n| nodes[n])) < 0.0 {
+                        path.swap(2, 3);
+                    }
+                    tets.push(path);
+                }
+            }
+        }
+    }
+    (nodes, tets)
+}
+
+#[test]
+fn uniform_meshes_are_bit_identical_to_the_reference() {
+    for (size, cells) in [
+        ([0.1, 0.1, 0.14], [8, 8, 12]),
+        ([0.1, 0.1, 0.14], [10, 10, 14]),
+        ([0.1, 0.08, 0.14], [3, 2, 4]),
+        ([0.07, 0.13, 0.3], [5, 7, 3]),
+        ([1.0, 2.0, 3.0], [1, 1, 1]),
+    ] {
+        let mesh = box_mesh(size, cells).unwrap();
+        let (nodes, tets) = reference_uniform_mesh(size, cells);
+        assert_eq!(mesh.tets(), &tets[..], "{cells:?}");
+        assert_eq!(mesh.node_count(), nodes.len());
+        for (a, b) in mesh.nodes().iter().zip(&nodes) {
+            assert!(
+                a.iter()
+                    .zip(b.iter())
+                    .all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{cells:?}: {a:?} vs {b:?}"
+            );
         }
     }
 }

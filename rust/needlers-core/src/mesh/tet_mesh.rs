@@ -190,6 +190,16 @@ impl TetMesh {
         self.rest_locator.locate(&self.nodes, &self.tets, p)
     }
 
+    /// Local element size (m) at `p` (m, rest configuration): `(6 V)^(1/3)` of the element
+    /// containing `p`, `V` its volume, i.e. the edge of the cube that six such elements fill. On a
+    /// box grid this is the cell's `(dx dy dz)^(1/3)` (see
+    /// [`BoxGrid::local_size_at`](super::BoxGrid::local_size_at)), so a spacing set to it places
+    /// about one point per cell. `None` when `p` is outside the mesh.
+    pub fn local_size_at(&self, p: &Vector3<f64>) -> Option<f64> {
+        let (e, _) = self.locate(p)?;
+        self.tet_volume(e).map(|v| (6.0 * v).cbrt())
+    }
+
     /// Locates a point (m) in a current configuration given by `positions` (one per node, m):
     /// the containing element and barycentric coordinates. A linear scan over the elements with a
     /// bounding-box rejection test and no allocation; for many queries on the same configuration
