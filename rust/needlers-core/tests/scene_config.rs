@@ -227,3 +227,100 @@ fn config_errors_become_needlers_errors_and_files_are_read() {
     let e = SceneConfig::from_path_with_defaults(&path).unwrap_err();
     assert!(matches!(e, ConfigError::Io { .. }), "{e}");
 }
+
+const GRADED: &str = "[tissue.grading]\nenabled = true\n";
+
+#[test]
+fn grading_is_off_by_default_and_the_default_mesh_is_unchanged() {
+    let c = default();
+    assert!(!c.tissue.grading.enabled);
+    assert_eq!(c.tissue.grading.grading(), None);
+    let mesh = c.tissue.mesh().unwrap();
+    let uniform = needlers_core::mesh::box_mesh([0.1, 0.1, 0.14], [8, 8, 12]).unwrap();
+    assert_eq!(mesh.nodes(), uniform.nodes());
+    assert_eq!(mesh.tets(), uniform.tets());
+    assert_eq!(c.tissue.node_count(), 1053);
+    // Disabled values are not checked: they may be kept for another box.
+    let user = "[tissue.grading]\ngrowth_ratio = 7.0\nfine_depth_m = 0.5\n";
+    let c = SceneConfig::from_toml_with_defaults(user).unwrap();
+    assert_eq!(c.tissue.grading.growth_ratio, 7.0);
+    assert_eq!(c.tissue.node_count(), 1053);
+}
+
+#[test]
+fn the_documented_grading_meshes_as_stated() {
+    let c = SceneConfig::from_toml_with_defaults(GRADED).unwrap();
+    let g = c.tissue.grading.grading().unwrap();
+    assert_eq!(
+        (g.fine_spacing_m, g.fine_half_width_m, g.fine_depth_m),
+        (0.004, 0.012, 0.12)
+    );
+    assert_eq!((g.growth_ratio, g.coarse_spacing_m), (1.25, 0.012));
+    let grid = c.tissue.grid().unwrap();
+    assert_eq!(grid.cells(), [16, 16, 34]);
+    assert_eq!(c.tissue.node_count(), 10_115);
+    // `cells` is ignored by a graded grid.
+    let c2 =
+        SceneConfig::from_toml_with_defaults(&format!("{GRADED}[tissue]\ncells = [1, 1, 1]\n"));
+    assert_eq!(c2.unwrap().tissue.grid().unwrap(), grid);
+    // Written back and read again, the grading survives exactly.
+    assert_eq!(SceneConfig::from_toml(&c.to_toml().unwrap()).unwrap(), c);
+}
+
+#[test]
+fn bad_gradings_are_rejected_by_full_key() {
+    for (user, key) in [
+        ("growth_ratio = 1.0", "tissue.grading.growth_ratio"),
+        ("growth_ratio = 2", "tissue.grading.growth_ratio"),
+        ("fine_spacing_m = 0", "tissue.grading.fine_spacing_m"),
+        ("fine_spacing_m = 0.08", "tissue.grading.fine_spacing_m"),
+        (
+            "fine_half_width_m = 0.06",
+            "tissue.grading.fine_half_width_m",
+        ),
+        ("fine_depth_m = -0.01", "tissue.grading.fine_depth_m"),
+        (
+            "coarse_spacing_m = 0.002",
+            "tissue.grading.coarse_spacing_m",
+        ),
+        (
+            "fine_half_width_m = 0.0475",
+            "tissue.grading.fine_half_width_m",
+        ),
+        (
+            "fine_spacing_m = 0.001\nfine_depth_m = 0.02",
+            "tissue.grading.coarse_spacing_m",
+        ),
+        (
+            "fine_spacing_m = 0.0005\ncoarse_spacing_m = 0.001",
+            "tissue.grading",
+        ),
+    ] {
+        match SceneConfig::from_toml_with_defaults(&format!("{GRADED}{user}\n")) {
+            Err(e @ ConfigError::OutOfRange { .. }) => {
+                let ConfigError::OutOfRange { key: k, .. } = &e else {
+                    unreachable!()
+                };
+                assert_eq!(k, key, "for {user:?}: {e}");
+            }
+            other => panic!("{user:?}: expected out of range `{key}`, got {other:?}"),
+        }
+    }
+    let e = SceneConfig::from_toml_with_defaults(&format!("{GRADED}growth_ratio = 1.6\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("tissue.grading.growth_ratio") && e.contains("1.6") && e.contains("(1, 1.5]"),
+        "{e}"
+    );
+    let e = SceneConfig::from_toml_with_defaults("[tissue.grading]\nratio = 1.2\n").unwrap_err();
+    assert!(
+        matches!(&e, ConfigError::UnknownKey { key, .. } if key == "tissue.grading.ratio"),
+        "{e}"
+    );
+    let e = SceneConfig::from_toml_with_defaults("[tissue]\ncells = [100, 100, 100]\n");
+    assert!(
+        matches!(&e, Err(ConfigError::OutOfRange { key, .. }) if key == "tissue.cells"),
+        "{e:?}"
+    );
+}

@@ -3,7 +3,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::error::Result;
-use crate::mesh::{box_mesh, BoxFace, TetMesh};
+use crate::mesh::{BoxFace, TetMesh};
 use crate::needle::Needle;
 use crate::scene::{FoamFace, SceneConfig};
 use crate::tissue::{Material, Rayleigh, TangentRefresh, Tissue};
@@ -23,10 +23,10 @@ fn box_faces(face: FoamFace) -> &'static [BoxFace] {
     }
 }
 
-/// The foam block: meshed box, material, fixed faces.
+/// The foam block: meshed box (uniform or graded), material, fixed faces.
 pub fn build_tissue(config: &SceneConfig) -> Result<Tissue> {
     let t = &config.tissue;
-    let mesh: TetMesh = box_mesh(t.size_m, t.cells)?;
+    let mesh: TetMesh = t.mesh()?;
     let mut fixed: Vec<usize> = t
         .fixed_faces
         .iter()

@@ -17,6 +17,6 @@ mod validate;
 pub use config::{SceneConfig, DEFAULT_SCENE_TOML};
 pub use error::ConfigError;
 pub use sections::{
-    ControllerConfig, FoamFace, InteractionConfig, NeedleConfig, SimulationConfig, TissueConfig,
-    TrajectoryConfig,
+    ControllerConfig, FoamFace, GradingConfig, InteractionConfig, NeedleConfig, SimulationConfig,
+    TissueConfig, TrajectoryConfig,
 };

@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::Result;
+use crate::mesh::{BoxGrid, Grading, TetMesh};
+
 /// A face of the foam block (axis-aligned box; `top` is `z = 0`, `bottom` is `z = size_m[2]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -29,7 +32,8 @@ pub struct TissueConfig {
     /// Block extent along x, y, z (m); centred on the entry point in x and y. Default
     /// `[0.1, 0.1, 0.14]`.
     pub size_m: [f64; 3],
-    /// Hexahedral cells along x, y, z (6 tetrahedra each). Default `[8, 8, 12]` (1053 nodes).
+    /// Hexahedral cells along x, y, z (6 tetrahedra each) of the uniform grid; not used when
+    /// `grading.enabled`. Default `[8, 8, 12]` (1053 nodes).
     pub cells: [usize; 3],
     /// Young's modulus (Pa). Default 30 kPa.
     pub young_pa: f64,
@@ -43,12 +47,67 @@ pub struct TissueConfig {
     pub rayleigh_stiffness: f64,
     /// Faces whose nodes are fixed (at least one). Default `["bottom", "sides"]`.
     pub fixed_faces: Vec<FoamFace>,
+    /// `[tissue.grading]`: a graded grid instead of the uniform `cells`. Default off.
+    pub grading: GradingConfig,
 }
 
 impl TissueConfig {
-    /// Number of mesh nodes, `(cx + 1)(cy + 1)(cz + 1)`.
+    /// The grid of the foam block: graded when `grading.enabled`, else uniform with `cells`.
+    ///
+    /// Errors: as [`BoxGrid::uniform`] and [`BoxGrid::graded`] (node limit, grading ranges, cell
+    /// aspect ratio); a validated scene only fails here for a grid that [`BoxGrid`] refuses.
+    pub fn grid(&self) -> Result<BoxGrid> {
+        match self.grading.grading() {
+            Some(g) => BoxGrid::graded(self.size_m, &g),
+            None => BoxGrid::uniform(self.size_m, self.cells),
+        }
+    }
+
+    /// The tetrahedral mesh of [`TissueConfig::grid`].
+    pub fn mesh(&self) -> Result<TetMesh> {
+        self.grid()?.mesh()
+    }
+
+    /// Number of mesh nodes: `(cx + 1)(cy + 1)(cz + 1)` for the uniform grid, the graded grid's
+    /// count otherwise (0 if the grid is invalid; validated scenes always have one).
     pub fn node_count(&self) -> usize {
-        self.cells.iter().map(|c| c + 1).product()
+        if self.grading.enabled {
+            self.grid().map_or(0, |g| g.node_count())
+        } else {
+            self.cells.iter().map(|c| c + 1).product()
+        }
+    }
+}
+
+/// `[tissue.grading]`: fine cells around the insertion axis, coarse toward the walls (see
+/// [`Grading`] for the rule). The values are checked only when `enabled`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GradingConfig {
+    /// Use the graded grid (and ignore `tissue.cells`). Default `false`.
+    pub enabled: bool,
+    /// Cell width in the fine band, along every axis (m). Default 0.004.
+    pub fine_spacing_m: f64,
+    /// Half-width of the fine band around the z axis, in x and y (m). Default 0.012.
+    pub fine_half_width_m: f64,
+    /// Depth of the fine band below the top face (m). Default 0.12.
+    pub fine_depth_m: f64,
+    /// Largest width ratio of neighbouring cells outside the band, in (1, 1.5]. Default 1.25.
+    pub growth_ratio: f64,
+    /// Largest cell width, toward the walls (m). Default 0.012.
+    pub coarse_spacing_m: f64,
+}
+
+impl GradingConfig {
+    /// The mesher's grading rule, or `None` when disabled.
+    pub fn grading(&self) -> Option<Grading> {
+        self.enabled.then_some(Grading {
+            fine_spacing_m: self.fine_spacing_m,
+            fine_half_width_m: self.fine_half_width_m,
+            fine_depth_m: self.fine_depth_m,
+            growth_ratio: self.growth_ratio,
+            coarse_spacing_m: self.coarse_spacing_m,
+        })
     }
 }
 

@@ -6,6 +6,7 @@ use super::sections::{
     TrajectoryConfig,
 };
 use super::SceneConfig;
+use crate::error::NeedlersError;
 
 type Check = Result<(), ConfigError>;
 
@@ -59,6 +60,31 @@ fn tissue(t: &TissueConfig) -> Check {
     for (axis, &c) in t.cells.iter().enumerate() {
         at_least_one(&format!("tissue.cells[{axis}]"), c)?;
     }
+    // Only the grid in use is checked: a disabled grading may hold values unfit for this box.
+    t.grid().map_err(|e| match e {
+        NeedlersError::InvalidParameter {
+            name,
+            got,
+            expected,
+        } => ConfigError::OutOfRange {
+            key: if t.grading.enabled {
+                // The grading names its own fields, or `grading` for the grid as a whole.
+                match name.as_str() {
+                    "grading" => "tissue.grading".to_string(),
+                    _ => format!("tissue.grading.{name}"),
+                }
+            } else {
+                format!("tissue.{name}")
+            },
+            value: got,
+            expected,
+        },
+        other => ConfigError::OutOfRange {
+            key: "tissue".into(),
+            value: other.to_string(),
+            expected: "a valid foam grid".into(),
+        },
+    })?;
     positive("tissue.young_pa", t.young_pa)?;
     poisson("tissue.poisson", t.poisson)?;
     positive("tissue.density_kg_m3", t.density_kg_m3)?;
