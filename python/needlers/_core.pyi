@@ -12,6 +12,15 @@ _Q = tuple[float, float, float, float] | list[float]
 VERSION: str
 
 def box_mesh(size_m: tuple[float, float, float], cells: tuple[int, int, int]) -> tuple[_F, _I]: ...
+def graded_box_mesh(
+    size_m: tuple[float, float, float],
+    *,
+    fine_spacing_m: float,
+    fine_half_width_m: float,
+    fine_depth_m: float,
+    growth_ratio: float,
+    coarse_spacing_m: float,
+) -> tuple[_F, _I]: ...
 
 class Tissue:
     def __init__(

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from needlers import _core
-from needlers._arrays import FloatArray, IntArray, float_array, index_array, positive
+from needlers._arrays import FloatArray, IntArray, float_array, index_array, positive, real
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,35 @@ def box_mesh(
     nodes, tets = _core.box_mesh(
         (float(size[0]), float(size[1]), float(size[2])),
         (int(counts[0]), int(counts[1]), int(counts[2])),
+    )
+    return Mesh(nodes=nodes, tets=tets)
+
+
+def graded_box_mesh(
+    size_m: tuple[float, float, float] = (0.1, 0.1, 0.14),
+    *,
+    fine_spacing_m: float,
+    fine_half_width_m: float,
+    fine_depth_m: float,
+    growth_ratio: float,
+    coarse_spacing_m: float,
+) -> Mesh:
+    """A graded box mesh over the same box as :func:`box_mesh`, fine around the insertion axis.
+
+    Cells are ``fine_spacing_m`` [m] wide within ``fine_half_width_m`` [m] of the z axis (in x and y)
+    and down to ``fine_depth_m`` [m] below the top face (band edges round up to whole fine cells);
+    outside, they widen by at most ``growth_ratio`` (in (1, 1.5]) per cell up to ``coarse_spacing_m``
+    [m], the last cells adjusted so the grid ends exactly on the walls. Cells with an aspect ratio
+    above 8 and meshes of more than 200 000 nodes are refused (``InvalidParameterError``).
+    """
+    size = float_array("size_m", size_m, (3,))
+    nodes, tets = _core.graded_box_mesh(
+        (float(size[0]), float(size[1]), float(size[2])),
+        fine_spacing_m=real("fine_spacing_m", fine_spacing_m),
+        fine_half_width_m=real("fine_half_width_m", fine_half_width_m),
+        fine_depth_m=real("fine_depth_m", fine_depth_m),
+        growth_ratio=real("growth_ratio", growth_ratio),
+        coarse_spacing_m=real("coarse_spacing_m", coarse_spacing_m),
     )
     return Mesh(nodes=nodes, tets=tets)
 

@@ -21,5 +21,5 @@ mod _core {
     use super::simulation::PySimulator;
 
     #[pymodule_export]
-    use super::tissue::{box_mesh, PyTissue};
+    use super::tissue::{box_mesh, graded_box_mesh, PyTissue};
 }

@@ -1,6 +1,9 @@
-//! `needlers._core.Tissue` and `box_mesh`: the co-rotational tetrahedral tissue model.
+//! `needlers._core.Tissue`, `box_mesh` and `graded_box_mesh`: the co-rotational tetrahedral
+//! tissue model.
 
-use needlers_core::mesh::{box_mesh as core_box_mesh, TetMesh};
+use needlers_core::mesh::{
+    box_mesh as core_box_mesh, graded_box_mesh as core_graded_box_mesh, Grading, TetMesh,
+};
 use needlers_core::tissue::{Material, Prescribed, Rayleigh, StaticLoad, Tissue};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -18,6 +21,34 @@ pub fn box_mesh<'py>(
     cells: [usize; 3],
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
     let mesh = core_box_mesh(size_m, cells).py_err()?;
+    Ok((from_vectors(py, mesh.nodes()), tets_array(py, mesh.tets())))
+}
+
+/// Returns `(nodes (N, 3) float64 [m], tets (M, 4) int64)` of a graded box mesh: cells of
+/// `fine_spacing_m` within `fine_half_width_m` of the z axis and down to `fine_depth_m`, growing by
+/// at most `growth_ratio` up to `coarse_spacing_m` toward the walls (all lengths in m).
+#[pyfunction]
+#[pyo3(signature = (size_m, *, fine_spacing_m, fine_half_width_m, fine_depth_m, growth_ratio, coarse_spacing_m))]
+#[allow(clippy::type_complexity)]
+pub fn graded_box_mesh<'py>(
+    py: Python<'py>,
+    size_m: [f64; 3],
+    fine_spacing_m: f64,
+    fine_half_width_m: f64,
+    fine_depth_m: f64,
+    growth_ratio: f64,
+    coarse_spacing_m: f64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
+    let grading = Grading {
+        fine_spacing_m,
+        fine_half_width_m,
+        fine_depth_m,
+        growth_ratio,
+        coarse_spacing_m,
+    };
+    let mesh = py
+        .detach(|| core_graded_box_mesh(size_m, &grading))
+        .py_err()?;
     Ok((from_vectors(py, mesh.nodes()), tets_array(py, mesh.tets())))
 }
 
