@@ -26,6 +26,26 @@ def test_box_mesh_contract() -> None:
     assert np.allclose(mesh.nodes.max(axis=0), [0.05, 0.05, 0.14])
 
 
+GRADING = {
+    "fine_spacing_m": 0.004,
+    "fine_half_width_m": 0.012,
+    "fine_depth_m": 0.12,
+    "growth_ratio": 1.25,
+    "coarse_spacing_m": 0.012,
+}
+
+
+def test_graded_box_mesh_contract() -> None:
+    mesh = needlers.graded_box_mesh(**GRADING)
+    assert mesh.nodes.shape == (17 * 17 * 35, 3) and mesh.tets.shape == (6 * 16 * 16 * 34, 4)
+    assert mesh.nodes.min(axis=0).tolist() == [-0.05, -0.05, 0.0]
+    assert mesh.nodes.max(axis=0).tolist() == [0.05, 0.05, 0.14]
+    xs = np.unique(mesh.nodes[:, 0])
+    assert np.allclose(np.diff(xs[np.abs(xs) <= 0.012]), 0.004)
+    with pytest.raises(InvalidParameterError, match="growth_ratio"):
+        needlers.graded_box_mesh(**{**GRADING, "growth_ratio": 2.0})
+
+
 def test_static_solve_of_a_top_load_pushes_into_the_block() -> None:
     mesh, tissue = small_block()
     forces = np.zeros((mesh.node_count, 3))

@@ -37,7 +37,8 @@ def box_mesh(
 ) -> Mesh:
     """A structured box mesh: x, y in [-size/2, size/2], z in [0, size_z], six tetrahedra per cell.
 
-    ``size_m`` is the box size [m]; ``cells`` the number of cells along x, y and z (each >= 1).
+    ``size_m`` is the box size [m]; ``cells`` the number of cells along x, y and z (each >= 1; at most
+    200 000 nodes in all).
     """
     size = float_array("size_m", size_m, (3,))
     counts = index_array("cells", np.asarray(cells), (3,))

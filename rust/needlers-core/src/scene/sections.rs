@@ -55,7 +55,7 @@ impl TissueConfig {
     /// The grid of the foam block: graded when `grading.enabled`, else uniform with `cells`.
     ///
     /// Errors: as [`BoxGrid::uniform`] and [`BoxGrid::graded`] (node limit, grading ranges, cell
-    /// aspect ratio); a validated scene only fails here for a grid that [`BoxGrid`] refuses.
+    /// aspect ratio); never for a validated scene, since validation builds this same grid.
     pub fn grid(&self) -> Result<BoxGrid> {
         match self.grading.grading() {
             Some(g) => BoxGrid::graded(self.size_m, &g),
