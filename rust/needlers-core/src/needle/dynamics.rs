@@ -16,7 +16,7 @@
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 
 use super::loads::NodalLoads;
-use super::model::Needle;
+use super::model::{Needle, Tangent};
 use crate::error::{NeedlersError, Result};
 
 /// Which phase of a step the needle is in.
@@ -67,7 +67,7 @@ impl Needle {
         }
         loads.check(self.node_count())?;
         self.step.phase = StepPhase::Idle;
-        self.assemble(true)?;
+        self.assemble(Tangent::Material)?;
         let (h, rm, rk) = (
             dt,
             self.params.rayleigh_mass,

@@ -97,6 +97,11 @@ impl BeamStiffness {
         }
     }
 
+    /// The 7x7 stiffness `k_r` on the deformational displacements (N/m, N, N m blocks).
+    pub(crate) fn reduced_matrix(&self) -> &SMatrix<f64, 7, 7> {
+        &self.reduced
+    }
+
     /// The full local 12x12 stiffness (N/m, N, N m blocks), DOF order `(u, th)` of node a then b.
     pub fn local_matrix(&self) -> &SMatrix<f64, 12, 12> {
         &self.local
@@ -114,6 +119,11 @@ pub struct ElementKinematics {
     pub deformation: SVector<f64, 7>,
     /// `B = d deformation / d (dx_a, dw_a, dx_b, dw_b)`, 7x12, world variations.
     pub b: SMatrix<f64, 7, 12>,
+    /// `W`, 3x12: spin of the corotated frame (rad, local components) per unit
+    /// `(dx_a, dw_a, dx_b, dw_b)`; the frame's world spin is `frame * W dq`.
+    pub spin: SMatrix<f64, 3, 12>,
+    /// The nodes' local-y axes `R_a e_x`, `R_b e_x` (world, unit) that fix the frame's roll.
+    pub roll_axes: [Vector3<f64>; 2],
 }
 
 /// Kinematics of element `index` with end nodes at `xa`, `xb` (m) and orientations `qa`, `qb`.
@@ -188,6 +198,8 @@ pub fn element_kinematics(
         length_m: l,
         deformation,
         b,
+        spin: w,
+        roll_axes: [aux_a, aux_b],
     })
 }
 
@@ -196,21 +208,27 @@ impl BeamStiffness {
     /// written into `force`, and optionally the material tangent stiffness `B^T k_r B` (12x12,
     /// positive semi-definite; the tangent of the force is its negative) into `stiffness`.
     ///
-    /// The geometric part `-(dB^T/dx) k_r u` is omitted: it vanishes at rest and under rigid
-    /// motion, keeps the implicit system symmetric positive definite, and the static Newton
-    /// iteration converges without it (see `statics`).
+    /// The geometric part `-(dB^T/dq) k_r u` is omitted here: it vanishes at rest and under
+    /// rigid motion and keeps the implicit dynamics system symmetric positive definite. The
+    /// static solve adds it ([`BeamStiffness::geometric_stiffness`]).
     pub fn force_and_stiffness(
         &self,
         kin: &ElementKinematics,
         force: &mut SVector<f64, 12>,
         stiffness: Option<&mut SMatrix<f64, 12, 12>>,
     ) {
-        let s = self.reduced * kin.deformation;
+        let s = self.stress_resultants(kin);
         force.gemv_tr(-1.0, &kin.b, &s, 0.0);
         if let Some(k) = stiffness {
             let kb = self.reduced * kin.b;
             k.gemm_tr(1.0, &kin.b, &kb, 0.0);
         }
+    }
+
+    /// Stress resultants `s = k_r u` conjugate to the deformational displacements: axial force
+    /// (N), then the end moments of node a and node b (N m, local axes).
+    pub fn stress_resultants(&self, kin: &ElementKinematics) -> SVector<f64, 7> {
+        self.reduced * kin.deformation
     }
 
     /// Strain energy `1/2 u^T k_r u` (J) of the element in the state `kin`.

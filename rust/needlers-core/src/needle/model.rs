@@ -12,6 +12,18 @@ use crate::error::{NeedlersError, Result};
 /// Half-bandwidth of the free system: an element couples 12 consecutive DOF.
 pub(crate) const HALF_BANDWIDTH: usize = 11;
 
+/// Which tangent stiffness an assembly builds alongside the internal forces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Tangent {
+    /// Forces only.
+    None,
+    /// Material part `B^T k_r B` (symmetric positive definite; used by the dynamics).
+    Material,
+    /// Material plus the symmetric part of the geometric stiffness: the Hessian of the strain
+    /// energy in exponential coordinates (used by the static solve; may be indefinite).
+    Consistent,
+}
+
 /// Co-rotational Timoshenko needle clamped to a robot-driven base.
 ///
 /// Node 0 is the base (pose prescribed on all 6 DOF by [`Needle::set_base_pose`]); the tip is the
@@ -196,7 +208,7 @@ impl Needle {
     /// Internal elastic forces at the current state, `6 * (elements + 1)` values: per node the
     /// force (N) then moment (N m), world frame, base first (the base entry is minus the reaction).
     pub fn internal_forces(&mut self) -> Result<&[f64]> {
-        self.assemble(false)?;
+        self.assemble(Tangent::None)?;
         Ok(&self.forces)
     }
 
@@ -213,7 +225,17 @@ impl Needle {
     /// Tangent stiffness `S = -df/dq` on the free DOF at the current state (banded, symmetric
     /// positive definite; material part of the co-rotational tangent).
     pub fn stiffness_matrix(&mut self) -> Result<&BandedSym> {
-        self.assemble(true)?;
+        self.assemble(Tangent::Material)?;
+        Ok(&self.stiff)
+    }
+
+    /// Consistent tangent on the free DOF at the current state: the material part plus the
+    /// symmetric part of the geometric stiffness (banded, symmetric; indefinite when the
+    /// compressive stress is high enough). It equals `-df/dq` up to the skew part `[m_i]x / 2`
+    /// of each node's internal moment `m_i` (N m) in its rotation block, which vanishes at an
+    /// equilibrium without applied moments.
+    pub fn consistent_stiffness_matrix(&mut self) -> Result<&BandedSym> {
+        self.assemble(Tangent::Consistent)?;
         Ok(&self.stiff)
     }
 
@@ -228,8 +250,9 @@ impl Needle {
         )
     }
 
-    /// Assemble the internal forces into `self.forces` and, if `tangent`, the free stiffness.
-    pub(crate) fn assemble(&mut self, tangent: bool) -> Result<()> {
+    /// Assemble the internal forces into `self.forces` and the free stiffness `tangent` asks for.
+    pub(crate) fn assemble(&mut self, kind: Tangent) -> Result<()> {
+        let tangent = kind != Tangent::None;
         self.forces.iter_mut().for_each(|v| *v = 0.0);
         if tangent {
             self.stiff.fill_zero();
@@ -240,6 +263,10 @@ impl Needle {
             let kin = self.kinematics(e)?;
             self.stiffness
                 .force_and_stiffness(&kin, &mut fe, tangent.then_some(&mut ke));
+            if kind == Tangent::Consistent {
+                let g = self.stiffness.geometric_stiffness(&kin);
+                ke += 0.5 * (g + g.transpose());
+            }
             let base = 6 * e;
             for i in 0..12 {
                 self.forces[base + i] += fe[i];

@@ -36,6 +36,42 @@ pub fn inverse_left_jacobian(theta: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() - 0.5 * s + c * s * s
 }
 
+/// Derivative `d(J_l^{-T}(theta) v) / d theta` (3x3) at the rotation vector `theta` (rad) for
+/// a fixed vector `v`; it carries the change of the log map's Jacobian into the geometric
+/// stiffness of the beam element.
+///
+/// With `J_l^{-T} v = v + theta x v / 2 + c(t) theta x (theta x v)` (the transpose of
+/// [`inverse_left_jacobian`]) the derivative is
+/// `-[v]x / 2 + c ((theta . v) I + theta v^T - 2 v theta^T) + (c'(t) / t) (theta x (theta x v)) theta^T`.
+pub fn inverse_left_jacobian_transpose_derivative(
+    theta: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Matrix3<f64> {
+    let t2 = theta.norm_squared();
+    // c = 1/t^2 - cot(t/2) / (2 t) and c'/t. The closed form of c'/t loses ~eps / t^4 to
+    // cancellation, so below t = 0.1 the Taylor series (truncation below 1e-16) is used.
+    let (c, dc_over_t) = if t2 < 1e-2 {
+        let t4 = t2 * t2;
+        (
+            1.0 / 12.0 + t2 / 720.0 + t4 / 30240.0 + t4 * t2 / 1209600.0,
+            1.0 / 360.0 + t2 / 7560.0 + t4 / 201600.0 + t4 * t2 / 5987520.0,
+        )
+    } else {
+        let t = t2.sqrt();
+        let cot = 1.0 / (0.5 * t).tan();
+        let csc2 = 1.0 + cot * cot;
+        (
+            1.0 / t2 - cot / (2.0 * t),
+            -2.0 / (t2 * t2) + cot / (2.0 * t2 * t) + csc2 / (4.0 * t2),
+        )
+    };
+    let tv = theta.dot(v);
+    let ttv = theta * tv - v * t2;
+    -0.5 * skew(v)
+        + c * (Matrix3::identity() * tv + theta * v.transpose() - 2.0 * v * theta.transpose())
+        + dc_over_t * ttv * theta.transpose()
+}
+
 /// Unit quaternion from raw components `[w, x, y, z]`.
 ///
 /// Errors (naming `quaternion`) if a component is not finite or if the norm differs from 1 by more

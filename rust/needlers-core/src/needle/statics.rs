@@ -4,7 +4,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::loads::NodalLoads;
-use super::model::Needle;
+use super::model::{Needle, Tangent};
 use crate::error::{NeedlersError, Result};
 
 /// Outcome of [`Needle::solve_static`].
@@ -132,7 +132,7 @@ impl Needle {
         let mut r = std::mem::take(&mut self.step.scratch);
         let outcome = (|| {
             for it in 0..=max_iter {
-                self.assemble(true)?;
+                self.assemble(Tangent::Material)?;
                 r.copy_from_slice(&self.forces[6..]);
                 loads.add_free(lambda, &mut r);
                 let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
