@@ -1,5 +1,6 @@
 //! Geometric stiffness and consistent tangent against central finite differences of the
-//! internal force: one stressed element in random states. Each check also measures how far the material tangent alone
+//! internal force: one stressed element in a random state, and the assembled needle at a
+//! large-deflection equilibrium. Each check also measures how far the material tangent alone
 //! is off, so that a missing or wrong geometric term fails.
 
 use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
@@ -116,4 +117,69 @@ fn element_geometric_stiffness_vanishes_without_stress() {
     let kin = element_kinematics(0, &xa, &(xa + xb), &r, &r, le).unwrap();
     let g = stiffness.geometric_stiffness(&kin);
     assert!(g.amax() < 1e-6, "{}", g.amax());
+}
+
+/// `-df/dq` of the free internal forces by central differences.
+fn finite_difference_tangent(n: &Needle, eps: f64) -> Vec<Vec<f64>> {
+    let nf = n.free_dofs();
+    let mut cols = Vec::with_capacity(nf);
+    for j in 0..nf {
+        let node = 1 + j / 6;
+        let force = |sign: f64| {
+            let mut p = n.clone();
+            let (mut x, mut q) = (p.positions()[node], p.orientations()[node]);
+            if j % 6 < 3 {
+                x[j % 6] += sign * eps;
+            } else {
+                let mut w = Vector3::zeros();
+                w[j % 6 - 3] = sign * eps;
+                q = UnitQuaternion::from_scaled_axis(w) * q;
+            }
+            p.set_node_pose(node, x, q).unwrap();
+            p.internal_forces().unwrap()[6..].to_vec()
+        };
+        let (fp, fm) = (force(1.0), force(-1.0));
+        cols.push((0..nf).map(|i| -(fp[i] - fm[i]) / (2.0 * eps)).collect());
+    }
+    cols
+}
+
+#[test]
+fn needle_consistent_tangent_matches_finite_differences_at_large_deflection() {
+    // At equilibrium under a tip force only, every free node's internal moment vanishes, so the
+    // symmetric consistent tangent is the full derivative of the internal force.
+    let mut n = Needle::new(NeedleParams {
+        elements: 6,
+        length_m: 0.03,
+        ..NeedleParams::default()
+    })
+    .unwrap();
+    let (l, ei) = (0.03, 200e9 * n.section().inertia_m4);
+    n.solve_static_tip(
+        Vector3::new(3.0 * ei / (l * l), 0.0, 0.5 * ei / (l * l)),
+        50,
+        1e-12,
+    )
+    .unwrap();
+    let fd = finite_difference_tangent(&n, 1e-7);
+    let consistent = n.consistent_stiffness_matrix().unwrap().clone();
+    let material = n.stiffness_matrix().unwrap().clone();
+    let (mut err, mut without, mut scale) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for (j, col) in fd.iter().enumerate() {
+        for (i, v) in col.iter().enumerate() {
+            scale = scale.max(consistent.get(i, j).abs());
+            err = err.max((v - consistent.get(i, j)).abs());
+            without = without.max((v - material.get(i, j)).abs());
+        }
+    }
+    println!(
+        "needle tangent: consistent {:.1e}, material only {:.1e} (relative to max |K|)",
+        err / scale,
+        without / scale
+    );
+    assert!(err < 1e-7 * scale, "consistent tangent off by {err:e}");
+    assert!(
+        without > 1e-5 * scale,
+        "state too weakly stressed to test G"
+    );
 }

@@ -1,5 +1,6 @@
 //! Static needle tests against beam theory: small-load cantilever (Timoshenko, and how far
-//! Euler-Bernoulli is off for a short thick beam), large-deflection elastica (Bisshopp-Drucker),
+//! Euler-Bernoulli is off for a short thick beam), large-deflection elastica under a
+//! fixed-direction tip load up to `P L^2 / (E I) = 10` (shooting reference, Bisshopp-Drucker),
 //! pure bending into a circular arc, axial and torsional stiffness.
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -78,26 +79,130 @@ fn hollow_cantilever_matches_beam_theory() {
     assert!(dw < 0.01 && dr < 0.01, "{dw} {dr}");
 }
 
-#[test]
-fn elastica_fixed_direction_tip_load() {
-    // P L^2 / (E I) = 1 (Bisshopp and Drucker 1945): tip drops 0.3017 L and moves in 0.0564 L.
+/// Tip of the elastica of a cantilever under a fixed-direction transverse tip load, as
+/// `(drop, inward)` in units of `L`, for `alpha = P L^2 / (E I)`.
+///
+/// With `theta(s)` the tangent's angle from the rest axis towards the load (arc length
+/// `s` in units of `L`), moment balance gives `theta'' = -alpha cos(theta)`, `theta(0) = 0`
+/// (clamp) and `theta'(1) = 0` (free end). Shooting on `theta'(0)` in `[0, alpha]` (the root
+/// is bracketed: `theta'(1) = theta'(0) - alpha z(1)`), RK4 with 4000 steps (error ~1e-13)
+/// and bisection to 1e-14; the tip is `(int sin(theta), 1 - int cos(theta))`.
+fn elastica_tip(alpha: f64) -> (f64, f64) {
+    let shoot = |kappa0: f64| -> [f64; 4] {
+        // y = (theta, theta', x, z)
+        let rhs = |y: [f64; 4]| [y[1], -alpha * y[0].cos(), y[0].sin(), y[0].cos()];
+        let steps = 4000;
+        let h = 1.0 / steps as f64;
+        let mut y = [0.0, kappa0, 0.0, 0.0];
+        let add = |y: [f64; 4], k: [f64; 4], c: f64| std::array::from_fn(|i| y[i] + c * k[i]);
+        for _ in 0..steps {
+            let k1 = rhs(y);
+            let k2 = rhs(add(y, k1, 0.5 * h));
+            let k3 = rhs(add(y, k2, 0.5 * h));
+            let k4 = rhs(add(y, k3, h));
+            y = std::array::from_fn(|i| {
+                y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+        }
+        y
+    };
+    let (mut lo, mut hi) = (0.0, alpha);
+    while hi - lo > 1e-14 * alpha {
+        let mid = 0.5 * (lo + hi);
+        if shoot(mid)[1] < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let tip = shoot(0.5 * (lo + hi));
+    (tip[2], 1.0 - tip[3])
+}
+
+/// Solve the cantilever (default needle, `elements` elements) under the fixed-direction tip
+/// load `alpha E I / L^2` along `+x`; returns `(drop, inward, iterations, load steps)` with the
+/// tip displacement in units of `L`.
+fn cantilever_tip(alpha: f64, elements: usize) -> (f64, f64, usize, usize) {
     let mut n = needle(NeedleParams {
-        elements: 30,
+        elements,
         ..NeedleParams::default()
     });
     let (l, ei) = (n.params().length_m, bending_stiffness(&n));
+    // The Python binding's defaults (50 iterations per load level, tol 1e-10).
     let sol = n
-        .solve_static_tip(Vector3::new(ei / (l * l), 0.0, 0.0), 100, 1e-8)
-        .unwrap();
+        .solve_static_tip(Vector3::new(alpha * ei / (l * l), 0.0, 0.0), 50, 1e-10)
+        .unwrap_or_else(|e| panic!("alpha {alpha}, {elements} elements: {e}"));
     let tip = n.tip_position() / l;
-    let (drop, shortening) = (tip.x, 1.0 - tip.z);
-    println!(
-        "elastica: drop {drop:.5} L, shortening {shortening:.5} L, {} iterations, residual {:e}",
-        sol.iterations, sol.residual
-    );
+    assert!(tip.y.abs() < 1e-12, "out-of-plane tip {}", tip.y);
+    (tip.x, 1.0 - tip.z, sol.iterations, sol.load_steps)
+}
+
+#[test]
+fn elastica_reference_matches_bisshopp_drucker() {
+    // Bisshopp and Drucker (1945), P L^2 / (E I) = 1: tip drops 0.3017 L and moves in 0.0564 L
+    // (four digits, so agreement to the last digit's rounding, 5e-5 L).
+    let (drop, inward) = elastica_tip(1.0);
+    println!("elastica reference at 1: drop {drop:.6} L, inward {inward:.6} L");
+    assert!((drop - 0.3017).abs() < 5e-5 && (inward - 0.0564).abs() < 5e-5);
+    // Small loads: linear beam theory, drop alpha / 3, and inward the arc-length excess of the
+    // cubic deflection curve w = alpha (s^2 / 2 - s^3 / 6), int (w')^2 / 2 = alpha^2 / 15.
+    let a = 1e-3;
+    let (drop, inward) = elastica_tip(a);
+    assert!((drop / (a / 3.0) - 1.0).abs() < 1e-5, "{drop}");
+    assert!((inward / (a * a / 15.0) - 1.0).abs() < 1e-4, "{inward}");
+}
+
+#[test]
+fn elastica_fixed_direction_tip_load() {
+    // P L^2 / (E I) = 1 against the published value, 30 elements, 1 % (the discretisation
+    // error is ~0.01 %).
+    let (drop, inward, iterations, _) = cantilever_tip(1.0, 30);
+    println!("elastica: drop {drop:.5} L, inward {inward:.5} L, {iterations} iterations");
     assert!((drop - 0.3017).abs() < 0.01 * 0.3017);
-    assert!((shortening - 0.0564).abs() < 0.01 * 0.0564);
-    assert!(tip.y.abs() < 1e-12);
+    assert!((inward - 0.0564).abs() < 0.01 * 0.0564);
+}
+
+#[test]
+fn large_deflection_elastica_up_to_ten() {
+    // Fixed-direction tip load up to P L^2 / (E I) = 10 (tip rotated by ~1.3 rad); 40 elements
+    // match the shooting reference within 0.5 % in both tip components (measured: below
+    // 0.05 %; the error falls as 1/elements^2). Shear and axial flexibility add ~1e-5.
+    println!("alpha  elements  iterations  steps  drop (ref)  inward (ref)  errors");
+    for alpha in [1.0, 2.0, 5.0, 7.5, 10.0] {
+        let (drop_ref, inward_ref) = elastica_tip(alpha);
+        let (drop, inward, iterations, steps) = cantilever_tip(alpha, 40);
+        let (e_drop, e_in) = (drop / drop_ref - 1.0, inward / inward_ref - 1.0);
+        println!(
+            "{alpha:5}  40  {iterations:3}  {steps:2}  {drop:.5} ({drop_ref:.5})  \
+             {inward:.5} ({inward_ref:.5})  {e_drop:+.2e} {e_in:+.2e}"
+        );
+        assert!(e_drop.abs() < 5e-3 && e_in.abs() < 5e-3);
+    }
+}
+
+#[test]
+fn large_deflection_error_is_second_order_in_element_length() {
+    // At P L^2 / (E I) = 10 the drop error is c / N^2 + e_inf with c ~ 0.14: halving the element
+    // length divides the change of the error by ~4. The remainder e_inf (~3e-5) is physical,
+    // the shear and axial flexibility (strains ~5e-5) that the inextensible elastica lacks.
+    let alpha = 10.0;
+    let (drop_ref, inward_ref) = elastica_tip(alpha);
+    let mut drop_errors = Vec::new();
+    for elements in [10, 20, 40] {
+        let (drop, inward, iterations, steps) = cantilever_tip(alpha, elements);
+        let (e_drop, e_in) = (drop / drop_ref - 1.0, inward / inward_ref - 1.0);
+        println!(
+            "{elements} elements: drop error {e_drop:+.3e}, inward error {e_in:+.3e} \
+             ({iterations} iterations, {steps} load steps)"
+        );
+        assert!(e_in.abs() < 1e-4, "inward error {e_in}");
+        drop_errors.push(e_drop);
+    }
+    let ratio = (drop_errors[0] - drop_errors[1]) / (drop_errors[1] - drop_errors[2]);
+    let e_inf = drop_errors[2] - (drop_errors[1] - drop_errors[2]) / 3.0;
+    println!("drop error: convergence ratio {ratio:.2}, extrapolated to N -> inf {e_inf:+.1e}");
+    assert!((3.5..4.5).contains(&ratio), "convergence ratio {ratio}");
+    assert!(e_inf.abs() < 1e-4, "extrapolated error {e_inf}");
 }
 
 #[test]

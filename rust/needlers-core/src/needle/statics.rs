@@ -1,5 +1,5 @@
-//! Static equilibrium of the needle under fixed-direction nodal loads: Newton iterations on the
-//! co-rotational equations with adaptive load stepping.
+//! Static equilibrium of the needle under fixed-direction nodal loads: Newton iterations with
+//! the consistent co-rotational tangent (`geometric`) and adaptive load stepping.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -27,13 +27,18 @@ impl Needle {
     /// Static equilibrium under `loads` (fixed direction, world frame), starting from the current
     /// state (velocities are zeroed; the base pose stays prescribed).
     ///
-    /// Each Newton iteration solves `S dq = f_int + f_ext` with the material co-rotational
-    /// tangent `S` (SPD, banded Cholesky) and updates positions additively and orientations by
-    /// `q <- exp(dw) q`. The tangent omits the geometric stiffness, so convergence is linear
-    /// rather than quadratic far from rest; it is still fast because `B^T k B` already carries the
-    /// frame rotation (the elastica at `P L^2 / E I = 1` converges in about 11 iterations with 30
-    /// elements). If a load level does not converge in `max_iter` iterations the load increment
-    /// is halved (down to 1/1024); a non-positive pivot is reported as `NeedlersError::Solver`.
+    /// Each Newton iteration solves `S dq = f_int + f_ext` with the consistent tangent `S`
+    /// (material part plus the symmetric part of the geometric stiffness, banded Cholesky) and
+    /// updates positions additively and orientations by `q <- exp(dw) q`. For fixed-direction
+    /// forces `S` is the Hessian of the total potential in exponential coordinates, so the
+    /// iteration converges quadratically near the solution (the elastica at `P L^2 / E I = 1`
+    /// takes 8 iterations with 30 elements, at 10 about 33 over 4 load steps with 40). A dead
+    /// moment is not conservative in 3D: its skew part is left out and convergence under applied
+    /// moments is linear, still fast. Where `S` is indefinite (far from equilibrium) the
+    /// iteration uses the material tangent (positive definite) instead. If a load level fails
+    /// (no convergence in `max_iter` iterations, a non-finite state, a collapsed element or a
+    /// non-positive pivot of the material tangent) the load increment is halved, down to 1/1024;
+    /// a level converging in `max_iter / 4` iterations or fewer doubles the next increment.
     /// Converged when `|r| <= max(tol * max(|f_ext|, E I / L^2), f_round)`, where `f_round` is
     /// the floating-point resolution of the internal force (about 1e-9 N for the default needle,
     /// set by the axial stiffness times one ulp of a position).
@@ -132,7 +137,7 @@ impl Needle {
         let mut r = std::mem::take(&mut self.step.scratch);
         let outcome = (|| {
             for it in 0..=max_iter {
-                self.assemble(Tangent::Material)?;
+                self.assemble(Tangent::Consistent)?;
                 r.copy_from_slice(&self.forces[6..]);
                 loads.add_free(lambda, &mut r);
                 let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -148,7 +153,13 @@ impl Needle {
                     break;
                 }
                 self.system.clone_from(&self.stiff);
-                self.system.factorize()?;
+                if self.system.factorize().is_err() {
+                    // Far from equilibrium the consistent tangent can be indefinite; the
+                    // material tangent is positive definite and still points downhill.
+                    self.assemble(Tangent::Material)?;
+                    self.system.clone_from(&self.stiff);
+                    self.system.factorize()?;
+                }
                 self.system.solve_in_place(&mut r)?;
                 self.apply_increment(&r, 1.0);
             }
