@@ -164,9 +164,9 @@ fn elastica_fixed_direction_tip_load() {
 
 #[test]
 fn large_deflection_elastica_up_to_ten() {
-    // Fixed-direction tip load up to P L^2 / (E I) = 10 (tip rotated by ~1.3 rad); 40 elements
+    // Fixed-direction tip load up to P L^2 / (E I) = 10 (tip rotated by 1.43 rad); 40 elements
     // match the shooting reference within 0.5 % in both tip components (measured: below
-    // 0.05 %; the error falls as 1/elements^2). Shear and axial flexibility add ~1e-5.
+    // 0.013 %; the error falls as 1/elements^2 to ~3e-5 from shear and axial flexibility).
     println!("alpha  elements  iterations  steps  drop (ref)  inward (ref)  errors");
     for alpha in [1.0, 2.0, 5.0, 7.5, 10.0] {
         let (drop_ref, inward_ref) = elastica_tip(alpha);
