@@ -72,6 +72,7 @@ class StepReport:
     max_bilateral_residual_m: float
     solver_iterations: int
     tissue_refactorized: bool
+    tissue_inverted_elements: int
     timings: dict[str, float]
 
     @classmethod

@@ -125,6 +125,7 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     timings.set_item("correction_s", t.correction_s)?;
     timings.set_item("total_s", t.total_s())?;
     d.set_item("tissue_refactorized", r.tissue_refactorized)?;
+    d.set_item("tissue_inverted_elements", r.tissue_inverted_elements)?;
     d.set_item("timings", timings)?;
     Ok(d)
 }

@@ -266,6 +266,7 @@ impl Insertion {
             solve_method: (!self.work.lambda.is_empty()).then_some(solve.method),
             solver_iterations: solve.iterations,
             tissue_refactorized: self.tissue.last_step_timings().refactorized,
+            tissue_inverted_elements: self.tissue.inversion().inverted_elements,
             timings,
         }
     }

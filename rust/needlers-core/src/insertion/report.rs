@@ -89,6 +89,9 @@ pub struct StepReport {
     /// Whether the tissue's step matrix was assembled and factorised this step (false: the
     /// previous factorisation was reused, see `simulation.tangent_max_rotation_rad`).
     pub tissue_refactorized: bool,
+    /// Tissue elements inverted (signed volume `<= 0`) at the end of the step: the step goes on
+    /// (their forces stay restoring), this reports it.
+    pub tissue_inverted_elements: usize,
     /// Stage timings.
     pub timings: StageTimings,
 }

@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::model::{check_configuration, check_node_vectors, compute_rotations, Tissue};
+use super::model::{check_finite_positions, check_node_vectors, compute_rotations, Tissue};
 use crate::error::{NeedlersError, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -292,8 +292,9 @@ impl Tissue {
         Ok(())
     }
 
-    /// Ends the step: the predicted state becomes the state. On a non-finite value or an inverted
-    /// element returns [`NeedlersError::Diverged`] naming it and leaves the state unchanged.
+    /// Ends the step: the predicted state becomes the state. On a non-finite position or velocity
+    /// returns [`NeedlersError::Diverged`] naming the node and leaves the state unchanged. Inverted
+    /// elements are committed (their forces stay finite and restoring); see [`Tissue::inversion`].
     pub fn commit(&mut self) -> Result<()> {
         if self.step.phase != Phase::Solved {
             return Err(NeedlersError::Solver(
@@ -301,7 +302,7 @@ impl Tissue {
             ));
         }
         let t0 = Instant::now();
-        check_configuration(&self.elements, &self.step.next_x)?;
+        check_finite_positions(&self.step.next_x)?;
         if let Some(n) = self
             .step
             .next_v

@@ -187,6 +187,23 @@ impl TetElement {
         }
     }
 
+    /// Strain energy (J) of the co-rotational model, `1/2 u^T K_e u` with the local displacements
+    /// `u_j = R^T x_j - X_j`: `V (mu eps:eps + lambda/2 tr(eps)^2)` with `eps = sym(R^T F) - I`.
+    ///
+    /// With `R` the sign-fixed polar rotation (the rotation maximising `tr(R^T F)`), the energy is
+    /// stationary in `R`, so [`TetElement::add_force`] is exactly its negative gradient, inverted
+    /// elements included; the energy is continuous through `det F = 0`.
+    pub fn corotational_energy(&self, r: &Matrix3<f64>, x: &[Vector3<f64>]) -> f64 {
+        let mut grad = Matrix3::zeros();
+        for j in 0..4 {
+            let u = r.tr_mul(&x[self.nodes[j]]) - self.rest[j];
+            grad += u * self.gradients[j].transpose();
+        }
+        let strain = (grad + grad.transpose()) * 0.5;
+        let (lv, mv) = self.lame_volume;
+        mv * strain.norm_squared() + 0.5 * lv * strain.trace().powi(2)
+    }
+
     /// Strain energy (J) of the linear model, `1/2 u^T K_e u` with `u = x_e - X_e`.
     pub fn linear_energy(&self, x: &[Vector3<f64>]) -> f64 {
         let u = [0, 1, 2, 3].map(|j| x[self.nodes[j]] - self.rest[j]);

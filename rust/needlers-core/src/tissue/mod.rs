@@ -1,11 +1,13 @@
 //! Tissue model: co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, "polar"
 //! method) with lumped mass, Rayleigh damping, eliminated fixed nodes, static solves and a phased
-//! backward-Euler step for constraint-based interaction.
+//! backward-Euler step for constraint-based interaction. Elements may invert: the sign-fixed
+//! rotation keeps their forces finite and restoring, and [`InversionStats`] counts them.
 //!
 //! Units: SI (m, s, kg, N, Pa), world frame.
 
 mod dynamics;
 mod element;
+mod inversion;
 mod material;
 mod model;
 mod polar;
@@ -15,6 +17,7 @@ mod tangent;
 
 pub use dynamics::StepTimings;
 pub use element::TetElement;
+pub use inversion::InversionStats;
 pub use material::{Material, Rayleigh};
 pub use model::Tissue;
 pub use polar::{polar_rotation, polar_rotation_near};

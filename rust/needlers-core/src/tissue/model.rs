@@ -4,11 +4,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::dynamics::StepState;
 use super::element::TetElement;
+use super::inversion::InversionStats;
 use super::material::{Material, Rayleigh};
 use super::system::{DofMap, ReducedSystem};
 use super::tangent::{TangentRefresh, TangentState};
 use crate::error::{NeedlersError, Result};
-use crate::mesh::{signed_volume, TetMesh};
+use crate::mesh::TetMesh;
 use crate::sparse::{FactorKind, FactorOrdering};
 
 /// A deformable body of co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, method
@@ -327,6 +328,28 @@ impl Tissue {
     pub fn linear_energy(&self) -> f64 {
         self.elements.iter().map(|e| e.linear_energy(&self.x)).sum()
     }
+
+    /// Strain energy (J) of the co-rotational model at the current positions, whose negative
+    /// gradient is [`Tissue::internal_forces`]`(true)`; finite for inverted elements too.
+    pub fn corotational_energy(&mut self) -> Result<f64> {
+        compute_rotations(
+            &self.elements,
+            &self.x,
+            &mut self.rotations,
+            &mut self.rotation_guess,
+        )?;
+        Ok(self
+            .elements
+            .iter()
+            .zip(&self.rotations)
+            .map(|(e, r)| e.corotational_energy(r, &self.x))
+            .sum())
+    }
+
+    /// Inverted elements and the most compressed one at the current positions.
+    pub fn inversion(&self) -> InversionStats {
+        InversionStats::of(&self.elements, &self.x)
+    }
 }
 
 /// Polar rotations of every element at positions `x`; [`NeedlersError::Diverged`] on non-finite
@@ -350,22 +373,14 @@ pub(super) fn compute_rotations(
     Ok(())
 }
 
-/// [`NeedlersError::Diverged`] naming the first non-finite node or inverted element of `x`.
-pub(super) fn check_configuration(elements: &[TetElement], x: &[Vector3<f64>]) -> Result<()> {
+/// [`NeedlersError::Diverged`] naming the first node of `x` with a non-finite position. Inverted
+/// elements are not an error (see [`InversionStats`]).
+pub(super) fn check_finite_positions(x: &[Vector3<f64>]) -> Result<()> {
     if let Some(n) = x.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
         return Err(NeedlersError::Diverged(format!(
             "node {n} has a non-finite position {:?}",
             x[n].as_slice()
         )));
-    }
-    for (i, e) in elements.iter().enumerate() {
-        let volume = signed_volume(e.nodes.map(|n| x[n]));
-        if volume <= 0.0 {
-            return Err(NeedlersError::Diverged(format!(
-                "element {i} inverted: signed volume {volume:e} m^3 (rest {:e} m^3)",
-                e.volume
-            )));
-        }
     }
     Ok(())
 }

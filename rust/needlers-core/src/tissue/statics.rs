@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::model::{check_configuration, check_node_vectors, compute_rotations, Tissue};
+use super::model::{check_finite_positions, check_node_vectors, compute_rotations, Tissue};
 use crate::error::{NeedlersError, Result};
 
 /// A prescribed (Dirichlet) displacement of some components of one node.
@@ -87,7 +87,8 @@ impl Tissue {
     /// configuration with the tangent `sum R K_e R^T` (the `dR/dx` term dropped, as SOFA).
     /// Converged when `max|dx| <= tol max|u|` or `max|dx|` is below the round-off level of the
     /// positions (`64 eps max|X|`); [`NeedlersError::Solver`] after `max_iter`
-    /// iterations without convergence, [`NeedlersError::Diverged`] on an inverted element.
+    /// iterations without convergence, [`NeedlersError::Diverged`] on a non-finite position
+    /// (inverted elements are allowed: their co-rotational force stays restoring).
     pub fn solve_static_corotational(
         &mut self,
         load: &StaticLoad,
@@ -197,9 +198,7 @@ impl Tissue {
                 dx_max = dx_max.max(dx.amax());
                 u_max = u_max.max((y[node] - rest[node]).amax());
             }
-            if corotational {
-                check_configuration(&self.elements, &y)?;
-            }
+            check_finite_positions(&y)?;
             relative_increment = if u_max > 0.0 { dx_max / u_max } else { 0.0 };
             if !corotational || dx_max <= tol * u_max || dx_max <= roundoff {
                 let displacements = y.iter().zip(rest).map(|(a, b)| a - b).collect();
