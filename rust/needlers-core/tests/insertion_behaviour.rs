@@ -5,7 +5,6 @@ mod insertion_support;
 use insertion_support::{axial_step, push, small_config, small_scene};
 use nalgebra::Vector3;
 use needlers_core::insertion::Insertion;
-use needlers_core::NeedlersError;
 
 /// Mean axial (z) displacement (m) of free tissue nodes whose rest distance to the z axis lies
 /// in `[r0, r1)` and whose depth is in `[z0, z1]`.
@@ -226,21 +225,26 @@ fn identical_inputs_give_bit_identical_outputs() {
 }
 
 #[test]
-fn a_collapsing_foam_stops_with_a_divergence_error_naming_the_step() {
+fn a_collapsing_foam_inverts_elements_and_runs_on_with_a_finite_state() {
+    // A foam 3e6 times softer than the default: the needle crushes it. Inverted elements are
+    // reported, not fatal, and the state stays finite.
     let mut sim = small_scene("[tissue]\nyoung_pa = 0.01\nrayleigh_stiffness = 0.0\n");
-    let mut outcome = Ok(());
+    let mut most_inverted = 0;
     for _ in 0..400 {
-        if let Err(e) = sim.step(&Vector3::new(0.0, 0.0, 2e-4)) {
-            outcome = Err(e);
-            break;
-        }
+        let r = sim
+            .step(&Vector3::new(0.0, 0.0, 2e-4))
+            .unwrap_or_else(|e| panic!("{e}"));
+        most_inverted = most_inverted.max(r.tissue_inverted_elements);
+        let finite = sim
+            .tissue()
+            .positions()
+            .iter()
+            .all(|p| p.iter().all(|c| c.is_finite()));
+        assert!(finite, "step {}: non-finite foam", sim.step_index());
     }
-    match outcome {
-        Err(NeedlersError::Diverged(msg)) | Err(NeedlersError::Solver(msg)) => {
-            assert!(msg.contains("step"), "{msg}");
-        }
-        other => panic!("expected a divergence, got {other:?}"),
-    }
+    println!("up to {most_inverted} inverted elements");
+    assert_eq!(sim.step_index(), 400);
+    assert!(most_inverted > 0);
 }
 
 #[test]

@@ -194,14 +194,28 @@ fn phased_step_matches_plain_step_and_corrections_move_positions() {
 #[test]
 fn divergence_is_reported_and_state_kept() {
     let (mesh, fixed) = foam_block([2, 2, 2]);
-    let f = centre_load(&mesh, 1e5);
+    // A load that crushes and inverts the block is not a divergence; one whose response overflows
+    // to non-finite values is.
     let mut tissue = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
-    let before = tissue.positions().to_vec();
-    match tissue.step(0.01, &f) {
-        Err(NeedlersError::Diverged(msg)) => assert!(msg.contains("element"), "{msg}"),
+    let crushing = centre_load(tissue.mesh(), 1e5);
+    tissue.step(0.01, &crushing).unwrap();
+    assert!(tissue.inversion().inverted_elements > 0);
+    let overflowing = centre_load(tissue.mesh(), 1e300);
+    let mut outcome = Ok(());
+    for _ in 0..5 {
+        let before = tissue.positions().to_vec();
+        outcome = tissue.step(0.01, &overflowing);
+        if outcome.is_err() {
+            assert_eq!(tissue.positions(), &before[..]);
+            break;
+        }
+    }
+    match outcome {
+        Err(NeedlersError::Diverged(msg)) => {
+            assert!(msg.contains("node") || msg.contains("element"), "{msg}")
+        }
         other => panic!("expected Diverged, got {other:?}"),
     }
-    assert_eq!(tissue.positions(), &before[..]);
 }
 
 fn param_name(r: Result<Tissue, NeedlersError>) -> String {

@@ -352,8 +352,8 @@ impl Tissue {
     }
 }
 
-/// Polar rotations of every element at positions `x`; [`NeedlersError::Diverged`] on non-finite
-/// positions.
+/// Polar rotations of every element at positions `x`; [`NeedlersError::Diverged`] naming the first
+/// element whose positions are not finite (or overflow the decomposition).
 pub(super) fn compute_rotations(
     elements: &[TetElement],
     x: &[Vector3<f64>],
@@ -367,7 +367,9 @@ pub(super) fn compute_rotations(
         .enumerate()
     {
         *r = e.rotation_near(x, g).ok_or_else(|| {
-            NeedlersError::Diverged(format!("element {i} has non-finite node positions"))
+            NeedlersError::Diverged(format!(
+                "element {i} has no finite rotation: its node positions are not finite or overflow"
+            ))
         })?;
     }
     Ok(())

@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3, SVD};
 /// Computed from the SVD `F = U Sigma V^T` as `R = U V^T`; when that is a reflection (inverted or
 /// flat element) the singular vector of the smallest singular value is flipped, which is the
 /// closest rotation and stays continuous through inversion. Returns `None` only for non-finite
-/// input.
+/// input (or input so large that the SVD overflows).
 pub fn polar_rotation(f: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     if !f.iter().all(|v| v.is_finite()) {
         return None;
@@ -22,7 +22,8 @@ pub fn polar_rotation(f: &Matrix3<f64>) -> Option<Matrix3<f64>> {
         col.neg_mut();
         r = u * v_t;
     }
-    Some(r)
+    // Entries near the overflow limit can make the SVD itself non-finite.
+    r.iter().all(|v| v.is_finite()).then_some(r)
 }
 
 /// Angle (rad) of a Newton update below which the warm-started iteration stops after applying
