@@ -10,7 +10,8 @@ from :class:`ValueError`, numerical failures from :class:`RuntimeError`, so gene
     - ``ConfigError`` (``ValueError``): a scene configuration has an unknown, missing or out-of-range key.
     - ``DatasetError`` (``ValueError``): a dataset folder is missing, corrupt, or from another configuration.
     - ``SolverError`` (``RuntimeError``): a factorisation or linear solve failed (e.g. a singular system).
-    - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values or inverted elements.
+    - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values (inverted foam
+      elements are counted in ``StepReport.tissue_inverted_elements``, not an error).
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ pub enum NeedlersError {
     /// A linear system could not be factorised or solved (for example, no fixed nodes).
     #[error("linear solver failed: {0}")]
     Solver(String),
-    /// A simulation produced non-finite values or an inverted element.
+    /// A simulation produced non-finite values (inverted elements are reported, not an error).
     #[error("simulation diverged: {0}")]
     Diverged(String),
     /// A scene configuration file is malformed, names an unknown key or holds an out-of-range value;
