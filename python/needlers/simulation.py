@@ -73,6 +73,7 @@ class StepReport:
     interface_gap_m: float
     solver_iterations: int
     tissue_refactorized: bool
+    tissue_inverted_elements: int
     timings: dict[str, float]
 
     @classmethod
