@@ -15,13 +15,13 @@ const LARGEST_DISPLACEMENT_M: f64 = 0.05;
 fn a_sideways_swing_of_a_deep_needle_inverts_elements_and_completes() {
     let config = SceneConfig::from_toml_with_defaults(STEERABLE_TOML).unwrap();
     let mut sim = Insertion::new(config).unwrap();
-    // 120 mm in at half the speed limit (0.5 mm per step), then 10 mm along +x over ten
-    // steps (the needle pivots about the entry point, so the tip swings the other way), then
-    // twenty steps held.
+    // 120 mm in at half the speed limit (0.5 mm per step), then 40 mm along +x over forty
+    // steps (the needle pivots about the entry point, so the tip swings about 40 mm the other
+    // way and crushes the foam beside it), then twenty steps held.
     let axial = Vector3::new(0.0, 0.0, 0.5 * sim.step_limit_m());
     let side = Vector3::new(1e-3, 0.0, 0.0);
     let mut plan = vec![axial; 241];
-    plan.extend([side; 10]);
+    plan.extend([side; 40]);
     plan.extend([Vector3::zeros(); 20]);
     let (mut largest, mut most_inverted, mut steps_inverted) = (0.0_f64, 0, 0);
     for dq in &plan {

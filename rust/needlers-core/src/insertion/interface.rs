@@ -150,27 +150,41 @@ impl Interface {
     }
 
     /// Series compliance (m/N) of a row of equivalent radius `r_eq_m` (m) standing for a needle
-    /// length `length_m` (m): `B ln(r_eq / a) / l`. An error if `r_eq <= a`: the mesh is then
-    /// so fine that the line coupling models a needle thinner than the scene's.
-    pub fn row_compliance(&self, r_eq_m: f64, length_m: f64, axial: bool) -> Result<f64> {
-        let logs = (r_eq_m / self.needle_radius_m).ln();
-        if !(logs.is_finite() && logs > 0.0) {
-            return Err(NeedlersError::invalid(
-                "tissue element size at the needle (m)",
-                r_eq_m,
-                &format!(
-                    "elements large enough that a line load's equivalent radius exceeds                      needle.radius_m = {:e} m (element size above {:e} m)",
-                    self.needle_radius_m,
-                    self.needle_radius_m / NODE_LINE_AXIAL_FACTOR
-                ),
-            ));
-        }
+    /// length `length_m` (m): `B ln(r_eq / a) / l`, the log taken as
+    /// `ln(1 + (r_eq / a)^4) / 4`, which is within 2 % of it from `r_eq = 2 a` up and stays
+    /// positive where the mesh nearly resolves the needle's wall (`r_eq -> a`, only reached
+    /// locally on scenes that pass [`Interface::check_mesh`]).
+    pub fn row_compliance(&self, r_eq_m: f64, length_m: f64, axial: bool) -> f64 {
+        let ratio = r_eq_m / self.needle_radius_m;
+        let logs = 0.25 * ratio.powi(4).ln_1p();
         let b = if axial {
             self.axial_log_compliance
         } else {
             self.lateral_log_compliance
         };
-        Ok(b * logs / length_m)
+        b * logs / length_m
+    }
+
+    /// Checks that the mesh is coarse enough for the line coupling: a line along mesh nodes has
+    /// the smallest equivalent radius, `alpha_0 h` (axial rows), and it must exceed the needle's
+    /// radius, or the mesh models a needle thinner than the scene's (its line load then sees
+    /// more of the log than the needle does). `smallest_element_m`: the smallest element size
+    /// `(6 V)^(1/3)` of the mesh (m).
+    pub fn check_mesh(&self, smallest_element_m: f64) -> Result<()> {
+        let needed = self.needle_radius_m / NODE_LINE_AXIAL_FACTOR;
+        if smallest_element_m >= needed {
+            return Ok(());
+        }
+        Err(NeedlersError::invalid(
+            "tissue.cells (or tissue.grading.fine_spacing_m): smallest element size",
+            format!("{smallest_element_m:.3e} m"),
+            &format!(
+                "elements of at least needle.radius_m / {NODE_LINE_AXIAL_FACTOR} = {needed:.3e} m: \
+                 on a finer mesh the needle's line coupling models a needle thinner than \
+                 needle.radius_m = {:e} m",
+                self.needle_radius_m
+            ),
+        ))
     }
 }
 

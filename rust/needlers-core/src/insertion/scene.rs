@@ -149,6 +149,11 @@ impl Insertion {
             config.tissue.poisson,
             config.needle.radius_m,
         )?;
+        let smallest = (0..tissue.mesh().tet_count())
+            .filter_map(|e| tissue.mesh().tet_volume(e))
+            .map(|v| (6.0 * v).cbrt())
+            .fold(f64::INFINITY, f64::min);
+        interface.check_mesh(smallest)?;
         Ok(Self {
             config,
             tissue,

@@ -281,13 +281,14 @@ impl Insertion {
     fn interface_compliance(&self, out: &mut Vec<f64>) -> Result<()> {
         out.clear();
         let mesh = self.tissue.mesh();
-        let x_now = self.tissue.positions();
+        // The near field is the undeformed tissue's: rest positions.
+        let rest = mesh.nodes();
         for block in &self.work.blocks {
             if block.kind == BlockKind::TipContact {
                 out.extend(std::iter::repeat_n(0.0, block.law.rows()));
                 continue;
             }
-            let corners = mesh.tets()[block.material.tet].map(|n| x_now[n]);
+            let corners = mesh.tets()[block.material.tet].map(|n| rest[n]);
             // Below a needle diameter the line-load picture no longer holds (just after puncture).
             let length = block.length_m.max(2.0 * self.interface.needle_radius_m);
             let tangent = block.frame[0];
@@ -303,7 +304,7 @@ impl Insertion {
                 let r_eq = self
                     .interface
                     .equivalent_radius_m(&corners, weights, &tangent, row);
-                out.push(self.interface.row_compliance(r_eq, length, axial)?);
+                out.push(self.interface.row_compliance(r_eq, length, axial));
             }
         }
         Ok(())
