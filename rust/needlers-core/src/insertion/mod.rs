@@ -9,7 +9,11 @@
 //! * every `interaction.coupling_spacing_m` of tip path a coupling point is made at the tip's
 //!   material point; each step it is projected onto the current centreline, its lateral rows
 //!   are bilateral and its axial row slides at `interaction.shaft_friction_force_n`; points the
-//!   tip retracts past are removed, and retracting past the entry point leaves the tissue.
+//!   tip retracts past are removed, and retracting past the entry point leaves the tissue;
+//! * every shaft row and the tip's lateral rows hold through the interface compliance
+//!   ([`Interface`]): the near field of the needle's wall that the mesh does not resolve, so the
+//!   forces stay those of a distributed load at any point spacing and converge with the mesh
+//!   (`docs/physics.md`).
 //!
 //! See [`step`](self) for the algorithm and units.
 

@@ -1,6 +1,6 @@
 //! The coupled step (SOFA `FreeMotionAnimationLoop`): free motion of both bodies, constraint
-//! rows, compliance `W = h^2 (H_n A_n^-1 H_n^T + H_t A_t^-1 H_t^T)`, constraint solve,
-//! corrections, commit.
+//! rows, compliance `W = h^2 (H_n A_n^-1 H_n^T + H_t A_t^-1 H_t^T) + C` (`C`: the diagonal
+//! interface compliance, see `interface`), constraint solve, corrections, commit.
 //!
 //! Both bodies step in velocities with backward Euler, `A dv = b`, so a constraint force
 //! `lambda` (N) acting over the step is the impulse `h lambda` and moves a point by
