@@ -6,12 +6,12 @@
 //! line (plane strain, Kelvin's solution): laterally `u(r) = -B_lat p ln r + const` with
 //! `B_lat = (3 - 4 nu) / (8 pi G (1 - nu))`, axially (anti-plane shear) `u(r) = -B_ax p ln r + const`
 //! with `B_ax = 1 / (2 pi G)`, `G = E / (2 (1 + nu))`. A mesh of element size `h` carrying the
-//! load on its linear elements reproduces that field only down to an equivalent radius
-//! `r_eq = alpha h` (Peaceman's well radius; `alpha` of our elements is measured, see
-//! docs/physics.md), so the needle's wall at `r = a` moves further than the mesh point by
-//! `B p ln(r_eq / a)`. That missing near field is an interface compliance per unit length of
-//! needle, `c = B ln(alpha h / a)` (m^2/N), put in series with every coupling row: a coupling
-//! point standing for a length `l` of needle gets `c / l` (m/N).
+//! load on its linear elements reproduces that field only down to an equivalent radius `r_eq`
+//! of order `h` (Peaceman's well radius; measured for our elements, and predicted per point by
+//! [`Interface::equivalent_radius_m`]), so the needle's wall at `r = a` moves further than the
+//! mesh point by `B p ln(r_eq / a)`. That missing near field is an interface compliance per unit
+//! length of needle, `c = B ln(r_eq / a)` (m^2/N), put in series with every coupling row: a
+//! coupling point standing for a length `l` of needle gets `c / l` (m/N).
 //!
 //! With it the response converges with the mesh (the mesh's `ln h` and the interface's cancel)
 //! and with the point spacing (the rows become a discretised continuous interface, so their
@@ -25,7 +25,7 @@ use crate::error::{NeedlersError, Result};
 /// the needle, for lateral (plane-strain) loading: `(poisson, r_eq / h)`, measured on the
 /// Kuhn-split box mesh by `tests/insertion_interface.rs`. It grows towards incompressibility as
 /// the linear tetrahedra start to lock (their far field then also departs from Kelvin's log:
-/// 4 % at 0.45, 6 % at 0.48, 14 % at 0.49).
+/// 4 % at 0.45, 6 % at 0.48, 14 % at 0.49). Flat below 0 (0.190 measured at -0.9).
 const NODE_LINE_LATERAL: [(f64, f64); 12] = [
     (-1.0, 0.190),
     (-0.5, 0.191),
