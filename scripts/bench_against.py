@@ -24,8 +24,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def build(source: Path, target_dir: Path) -> Path:
     """Builds the insertion bench of the checkout at ``source``; returns its executable."""
     env = {**os.environ, "CARGO_TARGET_DIR": str(target_dir)}
+    command = ["cargo", "bench", "-p", "needlers-core", "--bench", "insertion", "--no-run"]
     out = subprocess.run(
-        ["cargo", "bench", "-p", "needlers-core", "--bench", "insertion", "--no-run", "--message-format=json"],
+        [*command, "--message-format=json"],
         cwd=source,
         env=env,
         check=True,
@@ -34,9 +35,9 @@ def build(source: Path, target_dir: Path) -> Path:
     )
     for line in out.stdout.splitlines():
         message = json.loads(line)
-        if message.get("reason") == "compiler-artifact" and message["target"]["name"] == "insertion":
-            if message.get("executable"):
-                return Path(message["executable"])
+        artifact = message.get("reason") == "compiler-artifact" and message["target"]["name"] == "insertion"
+        if artifact and message.get("executable"):
+            return Path(message["executable"])
     sys.exit(f"no insertion bench executable built in {source}")
 
 
@@ -53,7 +54,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3, help="runs of each build, alternating")
     parser.add_argument("--scenes", default="default", help="NEEDLERS_BENCH_SCENES: default, fine or both")
     parser.add_argument(
-        "--ref-target", type=Path, default=None, help="cargo target folder of the reference build (kept between runs)"
+        "--ref-target", type=Path, default=None, help="cargo target folder of the reference build (kept)"
     )
     args = parser.parse_args()
     if args.rounds < 1:

@@ -43,7 +43,8 @@ def test_closed_loop_inverse_run_writes_its_folder_and_prints_the_summary(tmp_pa
     expected_steps = steps_for(straight((0.002, 0.001, 0.015)), Simulator(SMALL_SCENE))
     assert log.height == expected_steps
     assert list(log.columns[: len(COLUMN_NAMES)]) == list(COLUMN_NAMES)
-    for column in ("contact_force_n", "coupling_points", "total_ms", "max_bilateral_residual_m", "interface_gap_m"):
+    logged = ("contact_force_n", "coupling_points", "total_ms", "max_bilateral_residual_m", "interface_gap_m")
+    for column in logged:
         assert column in log.columns
     # The interface's stretch is a fraction of the needle's radius (0.5 mm), never negative.
     assert 0.0 <= log["interface_gap_m"].max() < 0.5e-3
