@@ -25,8 +25,9 @@ class Command:
     """One inverse-controller command.
 
     ``displacement_m``: base translation for the step (m); ``status``: ``"solved"``, ``"fallback_scaled"`` or
-    ``"fallback_hold"``; ``time_s``: sensitivities plus QP (s); ``tip_jacobian`` (3, 3) and ``entry_jacobian``
-    (2, 3): the linearisation used; ``tip_error_m``: target minus the predicted tip (m).
+    ``"fallback_hold"``; ``time_s``: sensitivities plus QP (s); ``tip_jacobian`` (3, 3, m/m: ``dP_tip/dq``),
+    ``tip_direction_jacobian`` (3, 3, 1/m: ``dt_tip/dq``, the turn of the tip's unit direction) and
+    ``entry_jacobian`` (2, 3): the linearisation used; ``tip_error_m``: target minus the predicted tip (m).
     """
 
     displacement_m: FloatArray
@@ -37,6 +38,7 @@ class Command:
     tip_error_m: FloatArray
     predicted_tip_m: FloatArray
     tip_jacobian: FloatArray
+    tip_direction_jacobian: FloatArray
     entry_jacobian: FloatArray
     entry_gap_m: FloatArray
     active_rows: int
@@ -48,7 +50,11 @@ class Command:
 
 @dataclass(frozen=True)
 class StepReport:
-    """What one step did: state at its end, active constraints, forces (N), residual (m), stage times (s)."""
+    """What one step did: state at its end, active constraints, forces (N), residual (m), stage times (s).
+
+    ``lateral_force_n`` (3,): the tissue's net lateral force on the needle (N, world), the signed sum of the
+    forces whose magnitudes ``tip_lateral_force_n`` and ``shaft_lateral_force_n`` add up.
+    """
 
     step: int
     time_s: float
@@ -69,6 +75,7 @@ class StepReport:
     tip_lateral_force_n: float
     shaft_axial_force_n: float
     shaft_lateral_force_n: float
+    lateral_force_n: FloatArray
     max_bilateral_residual_m: float
     interface_gap_m: float
     solver_iterations: int

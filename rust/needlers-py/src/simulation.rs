@@ -74,6 +74,11 @@ impl PySimulator {
             .map(|r| (0..3).map(|k| j[(r, k)]).collect())
             .collect();
         d.set_item("tip_jacobian", PyArray2::from_vec2(py, &rows)?)?;
+        let t = &c.sensitivities.tip_direction_jacobian;
+        let rows: Vec<Vec<f64>> = (0..3)
+            .map(|r| (0..3).map(|k| t[(r, k)]).collect())
+            .collect();
+        d.set_item("tip_direction_jacobian", PyArray2::from_vec2(py, &rows)?)?;
         let e = &c.sensitivities.entry_jacobian;
         let rows: Vec<Vec<f64>> = (0..2)
             .map(|r| (0..3).map(|k| e[(r, k)]).collect())
@@ -111,6 +116,7 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     d.set_item("tip_lateral_force_n", r.tip_lateral_force_n)?;
     d.set_item("shaft_axial_force_n", r.shaft_axial_force_n)?;
     d.set_item("shaft_lateral_force_n", r.shaft_lateral_force_n)?;
+    d.set_item("lateral_force_n", array3(py, &r.lateral_force_n))?;
     d.set_item("max_bilateral_residual_m", r.max_bilateral_residual_m)?;
     d.set_item("interface_gap_m", r.interface_gap_m)?;
     d.set_item("solver_iterations", r.solver_iterations)?;

@@ -130,17 +130,20 @@ impl Insertion {
                     f.contact = l[0];
                     if l.len() == 3 {
                         f.tip_lateral = l[1].hypot(l[2]);
+                        f.lateral += b.frame[1] * l[1] + b.frame[2] * l[2];
                     }
                     f.contact_blocks += 1;
                 }
                 BlockKind::TipCutting => {
                     f.tip_axial = -l[0];
                     f.tip_lateral = l[1].hypot(l[2]);
+                    f.lateral += b.frame[1] * l[1] + b.frame[2] * l[2];
                     f.cutting_blocks += 1;
                 }
                 BlockKind::Entry | BlockKind::Shaft => {
                     f.shaft_axial -= l[0];
                     f.shaft_lateral += l[1].hypot(l[2]);
+                    f.lateral += b.frame[1] * l[1] + b.frame[2] * l[2];
                     f.shaft_blocks += 1;
                 }
             }
@@ -276,6 +279,7 @@ impl Insertion {
             tip_lateral_force_n: f.tip_lateral,
             shaft_axial_force_n: f.shaft_axial,
             shaft_lateral_force_n: f.shaft_lateral,
+            lateral_force_n: f.lateral,
             max_bilateral_residual_m: self.physical_bilateral_residual(solve),
             interface_gap_m: self.interface_gap_m(),
             solve_method: (!self.work.lambda.is_empty()).then_some(solve.method),
@@ -295,6 +299,7 @@ struct BlockForces {
     tip_lateral: f64,
     shaft_axial: f64,
     shaft_lateral: f64,
+    lateral: Vector3<f64>,
     contact_blocks: usize,
     cutting_blocks: usize,
     shaft_blocks: usize,

@@ -80,6 +80,11 @@ pub struct StepReport {
     pub shaft_axial_force_n: f64,
     /// Sum of the magnitudes of the lateral shaft forces (N).
     pub shaft_lateral_force_n: f64,
+    /// Vector sum of the lateral forces of every block, tip and entry included: the tissue's net
+    /// sideways force on the needle (N, world; each row's `lambda` along its frame direction, the
+    /// convention in which the contact row's `-z` pushes the tip out). The magnitudes above add
+    /// forces that cancel along the shaft; this keeps their signs.
+    pub lateral_force_n: Vector3<f64>,
     /// Largest residual of a row held exactly (m), from the constraint solve.
     pub max_bilateral_residual_m: f64,
     /// Largest lateral stretch of the needle-tissue interface (m), `|c lambda|` over the lateral
