@@ -303,8 +303,11 @@ def run_open_loop(
     snapshot_folder: Path | None = None,
     on_step: StepCallback | None = None,
     log: RunLog | None = None,
+    on_report: Callable[[Simulator, StepReport], None] | None = None,
 ) -> RunLog:
-    """A scripted open-loop run (see the module notes), logged into ``log`` (a new one by default)."""
+    """A scripted open-loop run (see the module notes), logged into ``log`` (a new one by default).
+
+    ``on_report(sim, report)`` is called after every step with the simulator and the step's report."""
     record = log if log is not None else RunLog(closed_loop=False)
     sim = Simulator(scene_toml)
     plan = open_loop_plan(
@@ -337,6 +340,8 @@ def run_open_loop(
         record.final_punctured = bool(report.punctured)
         writer.after_step(sim, k + 1, len(plan))
         record.snapshots = writer.count
+        if on_report is not None:
+            on_report(sim, report)
         if on_step is not None:
             on_step(k + 1, len(plan))
     return record
