@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from needlers import __version__
+from needlers.cli.convergence import convergence
 from needlers.cli.dataset import app as dataset_app
 from needlers.cli.evaluate import evaluate
 from needlers.cli.generate import generate
@@ -29,6 +30,7 @@ app.add_typer(dataset_app, name="dataset")
 app.command(name="train")(train)
 app.command(name="evaluate")(evaluate)
 app.command(name="reproduce")(reproduce)
+app.command(name="convergence")(convergence)
 
 
 def _show_version(value: bool) -> None:
