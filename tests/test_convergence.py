@@ -8,8 +8,7 @@ from pathlib import Path
 
 import polars as pl
 import pytest
-from click.testing import Result
-from typer.testing import CliRunner
+from typer.testing import CliRunner, Result
 
 from needlers.cli import app
 from needlers.convergence import OUTPUT_FILES, CaseSet, extrapolate, parse_levels, refined_scene
