@@ -6,14 +6,17 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import polars as pl
 import pytest
 from typer.testing import CliRunner, Result
 
 from needlers.cli import app
 from needlers.convergence import OUTPUT_FILES, CaseSet, extrapolate, parse_levels, refined_scene
+from needlers.convergence.sampling import probe_points_m, sampled_displacements_m
 from needlers.errors import InvalidParameterError
 from needlers.simulation import Simulator
+from needlers.tissue import box_mesh
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -142,3 +145,19 @@ def test_parse_levels_sorts_and_drops_duplicates() -> None:
     assert parse_levels("2, 1,1.5,2") == (1.0, 1.5, 2.0)
     with pytest.raises(InvalidParameterError, match="`levels`"):
         parse_levels("1,nan")
+
+
+def test_sampled_displacements_interpolate_a_linear_field_exactly_and_refuse_points_outside() -> None:
+    mesh = box_mesh(size_m=(0.1, 0.1, 0.14), cells=(4, 4, 6))
+    rest = mesh.nodes
+    gradient = np.array([[0.01, -0.02, 0.003], [0.0, 0.004, 0.01], [-0.005, 0.0, 0.02]])
+    current = rest + rest @ gradient.T
+    points = probe_points_m(rest)
+    assert points.shape == (6 * 14, 3)  # six offsets at 5, 15, ..., 135 mm
+    sampled = sampled_displacements_m(rest, current, mesh.tets, points)
+    np.testing.assert_allclose(sampled, points @ gradient.T, atol=1e-15)
+    with pytest.raises(ValueError, match="outside the mesh"):
+        sampled_displacements_m(rest, current, mesh.tets, np.array([[0.0, 0.0, 0.2]]))
+    # A block narrower than the probes' offsets keeps only the points inside it.
+    narrow = box_mesh(size_m=(0.03, 0.03, 0.02), cells=(2, 2, 2)).nodes
+    assert probe_points_m(narrow).shape == (8, 3)  # x = +-10 mm and y = +-10 mm at 5 and 15 mm

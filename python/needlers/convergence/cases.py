@@ -1,7 +1,10 @@
 """The cases of a convergence study and the quantities each measures on one level.
 
 - ``pivot``: open-loop push to ``pivot_depth_m``, then the base moves ``pivot_lateral_m`` along ``+x``
-  (:func:`needlers.runs.run_open_loop`, mode ``pivot``); measured after the last step.
+  (:func:`needlers.runs.run_open_loop`, mode ``pivot``); measured after the last step. The foam's
+  displacement is given twice: the largest at a node (next to the tip's point load, where it does not
+  converge) and the largest at fixed material points 10-20 mm from the needle
+  (:mod:`needlers.convergence.sampling`).
 - ``jacobian``: a straight inverse-controlled insertion to ``straight_end_m``; the lateral sensitivities
   ``J_tip[x, x] = dP_tip,x / dq_x`` (m/m) and ``J_dir[x, x] = dt_tip,x / dq_x`` (1/m) of the commands
   issued while the tip is within half a coupling spacing of each depth in ``jacobian_depths_m``,
@@ -23,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from needlers.convergence.sampling import probe_points_m, sampled_displacements_m
 from needlers.errors import NeedlersError
 from needlers.metrics import trajectory_metrics
 from needlers.runs import RunLog, run_closed_loop, run_open_loop
@@ -84,7 +88,13 @@ class CaseSet:
             Quantity("pivot_tip_x_um", "pivot", "pivot: tip deflection x", "um"),
             Quantity("pivot_lateral_force_sum_n", "pivot", "pivot: tip + shaft lateral force sum", "N"),
             Quantity("pivot_net_lateral_force_x_n", "pivot", "pivot: net lateral force x", "N"),
-            Quantity("pivot_max_foam_displacement_mm", "pivot", "pivot: max foam displacement", "mm"),
+            Quantity("pivot_max_foam_displacement_mm", "pivot", "pivot: max foam displacement, nodes", "mm"),
+            Quantity(
+                "pivot_max_probe_displacement_mm",
+                "pivot",
+                "pivot: max foam displacement >= 10 mm from the needle",
+                "mm",
+            ),
             Quantity("pivot_interface_gap_um", "pivot", "pivot: interface gap", "um"),
             Quantity("pivot_inverted_elements", "pivot", "pivot: inverted elements", "count"),
             *(Quantity(f"j_tip_xx_{d}mm", "jacobian", f"J_tip xx at {d} mm", "m/m") for d in depths),
@@ -117,12 +127,17 @@ def _pivot(scene_toml: str, cases: CaseSet, on_step: StepCallback | None) -> dic
         on_report=lambda sim, report: last.update(sim=sim, report=report),
     )
     report, sim = last["report"], last["sim"]
-    displacement = np.linalg.norm(sim.tissue_positions() - rest, axis=1)
+    current = sim.tissue_positions()
+    displacement = np.linalg.norm(current - rest, axis=1)
+    probes = probe_points_m(rest)
+    probed = np.linalg.norm(sampled_displacements_m(rest, current, sim.tissue_tets(), probes), axis=1)
+    probed_max = float(probed.max()) if probed.size else math.nan
     return {
         "pivot_tip_x_um": float(report.tip_position_m[0]) * _UM,
         "pivot_lateral_force_sum_n": float(report.tip_lateral_force_n + report.shaft_lateral_force_n),
         "pivot_net_lateral_force_x_n": float(report.lateral_force_n[0]),
         "pivot_max_foam_displacement_mm": float(displacement.max()) * _MM,
+        "pivot_max_probe_displacement_mm": probed_max * _MM,
         "pivot_interface_gap_um": float(report.interface_gap_m) * _UM,
         "pivot_inverted_elements": float(report.tissue_inverted_elements),
     }

@@ -215,36 +215,17 @@ impl Insertion {
         Ok(false)
     }
 
-    /// Largest residual (m) of a held row: its gap minus the interface's elastic stretch
-    /// (`delta - c lambda`), i.e. how far the solve is from the law.
-    fn physical_bilateral_residual(&self, solve: &SolveReport) -> f64 {
-        let w = &self.work;
-        let delta = self.solver.delta();
-        if delta.len() != w.lambda.len() {
-            return solve.max_bilateral_residual_m;
-        }
-        let mut worst = 0.0_f64;
-        let mut r = 0;
-        for b in &w.blocks {
-            for k in 0..b.law.rows() {
-                if b.law.is_bilateral_row(k) {
-                    let gap = delta[r + k] - w.row_compliance[r + k] * w.lambda[r + k];
-                    worst = worst.max(gap.abs());
-                }
-            }
-            r += b.law.rows();
-        }
-        worst
-    }
-
-    /// Largest `|c lambda|` (m) over the lateral rows (see [`StepReport::interface_gap_m`]).
+    /// Largest lateral interface stretch at the end of the step, `|c lambda - held|` (m; see
+    /// [`StepReport::interface_gap_m`] and `StepWork::row_held_stretch`).
     fn interface_gap_m(&self) -> f64 {
         let w = &self.work;
         let mut worst = 0.0_f64;
         let mut r = 0;
         for b in &w.blocks {
             for k in 1..b.law.rows() {
-                worst = worst.max((w.row_compliance[r + k] * w.lambda[r + k]).abs());
+                let i = r + k;
+                worst =
+                    worst.max((w.row_compliance[i] * w.lambda[i] - w.row_held_stretch[i]).abs());
             }
             r += b.law.rows();
         }
@@ -280,7 +261,7 @@ impl Insertion {
             shaft_axial_force_n: f.shaft_axial,
             shaft_lateral_force_n: f.shaft_lateral,
             lateral_force_n: f.lateral,
-            max_bilateral_residual_m: self.physical_bilateral_residual(solve),
+            max_bilateral_residual_m: solve.max_bilateral_residual_m,
             interface_gap_m: self.interface_gap_m(),
             solve_method: (!self.work.lambda.is_empty()).then_some(solve.method),
             solver_iterations: solve.iterations,

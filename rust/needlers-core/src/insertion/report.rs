@@ -87,8 +87,8 @@ pub struct StepReport {
     pub lateral_force_n: Vector3<f64>,
     /// Largest residual of a row held exactly (m), from the constraint solve.
     pub max_bilateral_residual_m: f64,
-    /// Largest lateral stretch of the needle-tissue interface (m), `|c lambda|` over the lateral
-    /// rows: how far a coupling point's mesh position sits from the needle's axis because the
+    /// Largest lateral stretch of the needle-tissue interface at the end of the step (m; at rest
+    /// `|c lambda|` over the lateral rows): how far a coupling point's mesh position sits from the needle's axis because the
     /// mesh does not resolve the tissue next to the needle's wall (see `insertion::Interface`).
     pub interface_gap_m: f64,
     /// Constraint solver method of the final solve.

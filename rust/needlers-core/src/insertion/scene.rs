@@ -66,6 +66,10 @@ pub(crate) struct StepWork {
     /// Interface compliance of each row (m/N), on the diagonal of `w` (0 for the tip's axial row
     /// and the contact rows, which the mesh alone resolves).
     pub(crate) row_compliance: Vec<f64>,
+    /// Part of each row's interface stretch at the start of the step that its end still carries
+    /// (m, `r_K / (h + r_K) g_0`; 0 for the rows without a damped interface): taken out of the
+    /// free violations, so the stretch at the end is `c lambda + held`.
+    pub(crate) row_held_stretch: Vec<f64>,
     /// Free violations without base motion (m).
     pub(crate) delta_free: Vec<f64>,
     /// Free violations with the nominal base motion of [`Insertion::begin_step_with`] (m).

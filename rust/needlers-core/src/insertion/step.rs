@@ -185,8 +185,11 @@ impl Insertion {
         w.delta_free.clear();
         self.needle
             .predicted_configuration(&mut w.needle_positions, &mut w.needle_orientations);
+        w.row_held_stretch.clear();
         let tets = self.tissue.mesh().tets();
         let x_free = self.tissue.predicted_positions();
+        let x_now = self.tissue.positions();
+        let relaxation = interface_relaxation(dt, self.tissue.rayleigh().stiffness);
         for block in &w.blocks {
             w.laws.push(block.law);
             let point = self.needle.centreline_point(block.element, block.s)?;
@@ -197,7 +200,10 @@ impl Insertion {
                 block.s,
             )?;
             let gap = free_point.position - block.material.position(tets, x_free);
-            for dir in &block.frame[..block.law.rows()] {
+            // The interface's stretch at the start of the step: the separation of the needle
+            // from the tissue point now (its relaxation term, see `interface_compliance`).
+            let stretch = point.position - block.material.position(tets, x_now);
+            for (k, dir) in block.frame[..block.law.rows()].iter().enumerate() {
                 w.needle_rows
                     .push(needle_row(block.element, &point.jacobian, dir));
                 w.tissue_rows.push(tissue_row(
@@ -206,7 +212,13 @@ impl Insertion {
                     |n| self.tissue.dof_of_node(n),
                     dir,
                 ));
-                w.delta_free.push(dir.dot(&gap));
+                let held = if relaxed_row(block.kind, k) {
+                    relaxation * dir.dot(&stretch)
+                } else {
+                    0.0
+                };
+                w.row_held_stretch.push(held);
+                w.delta_free.push(dir.dot(&gap) - held);
             }
         }
         let m = w.delta_free.len();
@@ -258,7 +270,7 @@ impl Insertion {
             }
         }
         let mut compliance = std::mem::take(&mut w.row_compliance);
-        self.interface_compliance(&mut compliance)?;
+        self.interface_compliance(dt, &mut compliance)?;
         let w = &mut self.work;
         w.row_compliance = compliance;
         for (i, c) in w.row_compliance.iter().enumerate() {
@@ -278,8 +290,18 @@ impl Insertion {
     /// Interface compliance of every row (m/N) into `out`: the near field of the needle's wall,
     /// in series with every shaft row and the tip's lateral rows (see `interface`). The tip's
     /// axial (cutting) row and the surface contact press on the mesh directly (0).
-    fn interface_compliance(&self, out: &mut Vec<f64>) -> Result<()> {
+    ///
+    /// The near field is foam, damped like the rest of it (Rayleigh stiffness `r_K`): a
+    /// Kelvin-Voigt interface, `lambda = k (g + r_K dg/dt)` with `k = 1 / c`. Backward Euler gives
+    /// the stretch at the end of the step `g = c h / (h + r_K) lambda + r_K / (h + r_K) g_0`, the
+    /// same `h / (h + r_K)` that scales the mesh's own compliance in the step, so that the mesh's
+    /// `ln h` and the interface's still cancel in every step's response (the controller's
+    /// sensitivities), not only at rest; `g_0`, the stretch at the start of the step, enters the
+    /// free violations (`build_compliance`). The axial rows keep the static compliance: their
+    /// points are re-projected on the needle every step, so no axial stretch is carried.
+    fn interface_compliance(&self, dt: f64, out: &mut Vec<f64>) -> Result<()> {
         out.clear();
+        let step_share = 1.0 - interface_relaxation(dt, self.tissue.rayleigh().stiffness);
         let mesh = self.tissue.mesh();
         // The near field is the undeformed tissue's: rest positions.
         let rest = mesh.nodes();
@@ -304,7 +326,12 @@ impl Insertion {
                 let r_eq = self
                     .interface
                     .equivalent_radius_m(&corners, weights, &tangent, row);
-                out.push(self.interface.row_compliance(r_eq, length, axial));
+                let c = self.interface.row_compliance(r_eq, length, axial);
+                out.push(if relaxed_row(block.kind, k) {
+                    c * step_share
+                } else {
+                    c
+                });
             }
         }
         Ok(())
@@ -409,4 +436,21 @@ fn share_inserted_length(blocks: &mut [Block], tip_path_m: f64) {
         };
         blocks[i].length_m = hi - lo;
     }
+}
+
+/// Share `r_K / (h + r_K)` of the interface's stretch at the start of a step of `dt` (s) that the
+/// backward-Euler Kelvin-Voigt interface carries into the step's end, for the tissue's Rayleigh
+/// stiffness coefficient `rayleigh_stiffness_s` (s); 0 without damping.
+pub(crate) fn interface_relaxation(dt: f64, rayleigh_stiffness_s: f64) -> f64 {
+    if rayleigh_stiffness_s > 0.0 {
+        rayleigh_stiffness_s / (dt + rayleigh_stiffness_s)
+    } else {
+        0.0
+    }
+}
+
+/// Whether row `k` of a block of `kind` is a lateral row through the interface compliance (the
+/// rows that carry the interface's stretch from step to step).
+fn relaxed_row(kind: BlockKind, k: usize) -> bool {
+    k > 0 && kind != BlockKind::TipContact
 }
