@@ -119,7 +119,8 @@ def test_save_load_round_trip_predicts_identically(
     x_test = data[2]
     npz_path, json_path = model.save(
         tmp_path / "sub" / "elm",
-        dataset_checksum="abc123",
+        scene={"name": "steerable", "sha256": "f00d"},
+        dataset={"path": "datasets/x", "manifest_sha256": "abc123"},
         train_rmse={"overall_mm": 0.1},
         test_rmse={"overall_mm": 0.2},
         extra={"note": "x"},
@@ -138,7 +139,8 @@ def test_save_load_round_trip_predicts_identically(
         {"name": "b_mm", "unit": "mm"},
         {"name": "c_s", "unit": "s"},
     ]
-    assert meta["dataset_manifest_sha256"] == "abc123"
+    assert meta["dataset"] == {"path": "datasets/x", "manifest_sha256": "abc123"}
+    assert meta["scene"] == {"name": "steerable", "sha256": "f00d"}
     assert meta["train_rmse"] == {"overall_mm": 0.1} and meta["test_rmse"] == {"overall_mm": 0.2}
     assert meta["scaling"]["method"] == "standard" and "package_version" in meta
     assert loaded.metadata["extra"] == {"note": "x"}
@@ -155,6 +157,8 @@ def test_saved_npz_holds_only_plain_float_arrays(tmp_path: Path, model: ELMRegre
             "x_std",
             "y_mean",
             "y_std",
+            "x_min",
+            "x_max",
         }
         for key in stored.files:
             assert stored[key].dtype == np.float64, key
@@ -296,3 +300,46 @@ def test_load_refuses_missing_or_foreign_files(tmp_path: Path, model: ELMRegress
     np.savez(npz_path, input_weights=np.zeros(3))
     with pytest.raises(InvalidParameterError, match="lacks the arrays"):
         ELMRegressor.load(tmp_path / "elm")
+
+
+def test_clipped_inputs_are_held_at_the_training_range(tmp_path: Path) -> None:
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-1.0, 1.0, (400, 2))
+    y = np.column_stack([np.sin(3 * x[:, 0]), x[:, 1] ** 2])
+    clipped = ELMRegressor(30, clip_inputs=True).fit(x, y)
+    free = ELMRegressor(30).fit(x, y)
+    low, high = clipped.input_range  # type: ignore[misc]
+    np.testing.assert_array_equal(low, x.min(axis=0))
+    np.testing.assert_array_equal(high, x.max(axis=0))
+    far = np.array([[5.0, -7.0]])
+    edge = np.array([[high[0], low[1]]])
+    # outside the range the clipped model answers as at the nearest edge; the unclipped one extrapolates
+    np.testing.assert_allclose(clipped.predict(far), clipped.predict(edge), atol=1e-12)
+    np.testing.assert_allclose(clipped.predict_one(far[0]), clipped.predict(edge)[0], atol=1e-12)
+    assert not np.allclose(free.predict(far), free.predict(edge))
+    inside = x[:10]
+    np.testing.assert_array_equal(clipped.predict(inside), free.predict(inside))
+
+    npz_path, json_path = clipped.save(tmp_path / "clipped")
+    assert json.loads(json_path.read_text())["clip_inputs"] is True
+    loaded = ELMRegressor.load(npz_path)
+    assert loaded.clip_inputs
+    np.testing.assert_array_equal(loaded.predict(far), clipped.predict(far))
+
+
+def test_a_model_without_input_range_loads_but_cannot_clip(tmp_path: Path, model: ELMRegressor) -> None:
+    npz_path, json_path = model.save(tmp_path / "old")
+    with np.load(npz_path) as stored:
+        arrays = {k: stored[k] for k in stored.files if k not in ("x_min", "x_max")}
+    np.savez(npz_path, **arrays)  # as saved before input ranges were recorded
+    old = ELMRegressor.load(npz_path)
+    assert old.input_range is None and not old.clip_inputs
+    meta = json.loads(json_path.read_text())
+    json_path.write_text(json.dumps({**meta, "clip_inputs": True}))
+    with pytest.raises(InvalidParameterError, match="x_min"):
+        ELMRegressor.load(npz_path)
+
+
+def test_clip_inputs_must_be_a_bool() -> None:
+    with pytest.raises(InvalidParameterError, match="clip_inputs"):
+        ELMRegressor(10, clip_inputs=1)  # type: ignore[arg-type]

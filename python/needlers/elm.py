@@ -7,8 +7,13 @@ trained; only the output weights ``beta`` are fitted, by linear least squares on
 solved as the augmented least-squares system ``[H; sqrt(alpha) I] beta = [T; 0]`` (no explicit inverse,
 and better conditioned than the normal equations).
 
+``fit`` records each input column's training range (``x_min``, ``x_max``); with ``clip_inputs=True``
+inference clamps inputs to it, so a state outside the data cannot drive the sigmoids into extrapolation
+(a closed loop that has drifted off its training distribution then gets the command of the nearest state
+it has seen instead of an arbitrary one).
+
 A model is stored without pickle: ``<path>.npz`` holds only float64 arrays, ``<path>.json`` the column
-names with units, hyper-parameters and provenance.
+names with units, hyper-parameters and provenance (``scene``, ``dataset``).
 """
 
 from __future__ import annotations
@@ -31,6 +36,8 @@ ACTIVATIONS: tuple[str, ...] = ("sigmoid", "tanh", "relu")
 FORMAT_NAME = "needlers-elm"
 FORMAT_VERSION = 1
 _ARRAY_KEYS = ("input_weights", "biases", "output_weights", "x_mean", "x_std", "y_mean", "y_std")
+# Absent from models saved before input ranges were recorded; such models cannot clip.
+_RANGE_KEYS = ("x_min", "x_max")
 # Unit suffixes of the package's external names (`depth_mm`, `young_pa`, ...).
 _UNITS = {"mm": "mm", "um": "um", "m": "m", "s": "s", "ms": "ms", "pa": "Pa", "n": "N", "rad": "rad"}
 
@@ -114,13 +121,23 @@ class ELMRegressor:
 
     ``ridge = 0`` solves plain least squares (the pseudo-inverse solution ``beta = pinv(H) T``);
     ``ridge > 0`` adds Tikhonov regularisation ``alpha = ridge`` (``C = 1 / ridge`` in the ELM papers).
-    The same ``seed`` always draws the same hidden layer.
+    The same ``seed`` always draws the same hidden layer. ``clip_inputs`` clamps inputs to the training
+    range at inference.
     """
 
     def __init__(
-        self, hidden: int = 25, activation: Activation = "sigmoid", ridge: float = 0.0, seed: int = 0
+        self,
+        hidden: int = 25,
+        activation: Activation = "sigmoid",
+        ridge: float = 0.0,
+        seed: int = 0,
+        *,
+        clip_inputs: bool = False,
     ) -> None:
         self.hidden, self.activation, self.ridge, self.seed = _check_hyper(hidden, activation, ridge, seed)
+        if not isinstance(clip_inputs, bool):
+            raise InvalidParameterError(f"`clip_inputs` must be True or False, got {clip_inputs!r}")
+        self.clip_inputs = clip_inputs
         self.input_columns: list[str] = []
         self.output_columns: list[str] = []
         # Provenance read back by `load` (dataset checksum, RMSE, ...); empty for a freshly fitted model.
@@ -177,6 +194,8 @@ class ELMRegressor:
                 "x_std": x_std,
                 "y_mean": y_mean,
                 "y_std": y_std,
+                "x_min": x.min(axis=0),
+                "x_max": x.max(axis=0),
             }
         )
         return self
@@ -210,6 +229,9 @@ class ELMRegressor:
         self._offset = offset
         self._n_in = w.shape[1]
         self._relu = self.activation == "relu"
+        self._clip: tuple[FloatArray, FloatArray] | None = (
+            (arrays["x_min"], arrays["x_max"]) if self.clip_inputs else None
+        )
 
     # ----------------------------------------------------------------------------------------------------
     # inference
@@ -224,6 +246,14 @@ class ELMRegressor:
                 "this ELMRegressor is not fitted: call fit(X, Y) or ELMRegressor.load"
             )
         return self._arrays
+
+    @property
+    def input_range(self) -> tuple[FloatArray, FloatArray] | None:
+        """Per-input ``(min, max)`` of the training data (copies); ``None`` for a model saved without it."""
+        arrays = self._require_fitted()
+        if "x_min" not in arrays:
+            return None
+        return arrays["x_min"].copy(), arrays["x_max"].copy()
 
     @property
     def n_inputs(self) -> int:
@@ -252,6 +282,8 @@ class ELMRegressor:
         """Predict ``(rows, n_outputs)`` from ``(rows, n_inputs)``."""
         self._require_fitted()
         x = _matrix("X", X, self._n_in)
+        if self._clip is not None:
+            x = np.clip(x, *self._clip)
         z = x @ self._w_f + self._b_f
         h = np.maximum(z, 0.0) if self._relu else np.tanh(z)
         result: FloatArray = h @ self._out + self._offset
@@ -270,6 +302,8 @@ class ELMRegressor:
         # The sum of the entries is finite exactly when every entry is (barring overflow near 1e308).
         if not math.isfinite(v.sum()):
             raise InvalidParameterError(f"`x` must be finite, got {v.tolist()}")
+        if self._clip is not None:
+            v = np.minimum(np.maximum(v, self._clip[0]), self._clip[1])
         z = v @ self._w_f + self._b_f
         h = np.maximum(z, 0.0) if self._relu else np.tanh(z)
         result: FloatArray = h @ self._out + self._offset
@@ -302,7 +336,7 @@ class ELMRegressor:
         state = f"{self.n_inputs}->{self.n_outputs}" if self.fitted else "unfitted"
         return (
             f"ELMRegressor(hidden={self.hidden}, activation={self.activation!r}, ridge={self.ridge}, "
-            f"seed={self.seed}; {state})"
+            f"seed={self.seed}, clip_inputs={self.clip_inputs}; {state})"
         )
 
     # ----------------------------------------------------------------------------------------------------
@@ -320,15 +354,18 @@ class ELMRegressor:
         self,
         path: str | Path,
         *,
-        dataset_checksum: str | None = None,
+        scene: Mapping[str, Any] | None = None,
+        dataset: Mapping[str, Any] | None = None,
         train_rmse: Mapping[str, float] | None = None,
         test_rmse: Mapping[str, float] | None = None,
         extra: Mapping[str, Any] | None = None,
     ) -> tuple[Path, Path]:
         """Write ``<path>.npz`` (float64 arrays only) and ``<path>.json``; returns both paths.
 
-        ``train_rmse``/``test_rmse`` map a name (e.g. ``x_mm``, ``overall_mm``) to an RMSE in the output
-        units; ``extra`` is any JSON-serialisable provenance (split, row counts, ...).
+        ``scene`` (``{"name", "sha256"}``, see :func:`needlers.provenance.scene_record`) and ``dataset``
+        (``{"path", "manifest_sha256"}``) say what the model was trained on; ``train_rmse``/``test_rmse``
+        map a name (e.g. ``x_mm``, ``overall_mm``) to an RMSE in the output units; ``extra`` is any
+        JSON-serialisable provenance (split, row counts, recipe, ...).
         """
         from needlers import __version__
 
@@ -342,6 +379,7 @@ class ELMRegressor:
             "activation": self.activation,
             "ridge": self.ridge,
             "seed": self.seed,
+            "clip_inputs": self.clip_inputs,
             "input_columns": [{"name": c, "unit": unit_of(c)} for c in self.input_columns],
             "output_columns": [{"name": c, "unit": unit_of(c)} for c in self.output_columns],
             "scaling": {
@@ -349,8 +387,9 @@ class ELMRegressor:
                 "description": "u_s = (u - mean) / std per column (population std); std of a constant "
                 "column set to 1; arrays x_mean, x_std, y_mean, y_std in the .npz",
             },
-            "arrays": {key: list(arrays[key].shape) for key in _ARRAY_KEYS},
-            "dataset_manifest_sha256": dataset_checksum,
+            "arrays": {key: list(value.shape) for key, value in arrays.items()},
+            "scene": dict(scene) if scene is not None else None,
+            "dataset": dict(dataset) if dataset is not None else None,
             "train_rmse": _rmse_dict("train_rmse", train_rmse),
             "test_rmse": _rmse_dict("test_rmse", test_rmse),
             "extra": dict(extra) if extra is not None else {},
@@ -361,16 +400,7 @@ class ELMRegressor:
             raise InvalidParameterError(f"`extra` must be JSON-serialisable and finite: {error}") from None
         npz_path.parent.mkdir(parents=True, exist_ok=True)
         with npz_path.open("wb") as handle:  # a file handle stops numpy from appending another suffix
-            np.savez(
-                handle,
-                input_weights=arrays["input_weights"],
-                biases=arrays["biases"],
-                output_weights=arrays["output_weights"],
-                x_mean=arrays["x_mean"],
-                x_std=arrays["x_std"],
-                y_mean=arrays["y_mean"],
-                y_std=arrays["y_std"],
-            )
+            np.savez(handle, **arrays)
         json_path.write_text(text + "\n", encoding="utf-8")
         self.metadata = metadata
         return npz_path, json_path
@@ -396,7 +426,13 @@ class ELMRegressor:
                 f"this package reads {FORMAT_VERSION}"
             )
         try:
-            model = cls(metadata["hidden"], metadata["activation"], metadata["ridge"], metadata["seed"])
+            model = cls(
+                metadata["hidden"],
+                metadata["activation"],
+                metadata["ridge"],
+                metadata["seed"],
+                clip_inputs=metadata.get("clip_inputs", False),
+            )
             inputs = [str(c["name"]) for c in metadata["input_columns"]]
             outputs = [str(c["name"]) for c in metadata["output_columns"]]
         except (KeyError, TypeError) as error:
@@ -404,10 +440,13 @@ class ELMRegressor:
 
         try:
             with np.load(npz_path, allow_pickle=False) as stored:
-                arrays = {key: stored[key] for key in _ARRAY_KEYS if key in stored}
+                arrays = {key: stored[key] for key in (*_ARRAY_KEYS, *_RANGE_KEYS) if key in stored}
         except (OSError, ValueError) as error:
             raise InvalidParameterError(f"`path`: cannot read {str(npz_path)!r}: {error}") from None
         missing = [key for key in _ARRAY_KEYS if key not in arrays]
+        ranges = [key for key in _RANGE_KEYS if key in arrays]
+        if (ranges and len(ranges) != len(_RANGE_KEYS)) or (model.clip_inputs and not ranges):
+            missing += [key for key in _RANGE_KEYS if key not in arrays]
         if missing:
             raise InvalidParameterError(f"`path`: {str(npz_path)!r} lacks the arrays {missing}")
         n_in, n_out, hidden = len(inputs), len(outputs), model.hidden
@@ -419,6 +458,7 @@ class ELMRegressor:
             "x_std": (n_in,),
             "y_mean": (n_out,),
             "y_std": (n_out,),
+            **{key: (n_in,) for key in ranges},
         }
         for key, shape in expected.items():
             array = arrays[key]
@@ -429,7 +469,7 @@ class ELMRegressor:
                 )
         model.input_columns = _column_names("input_columns", inputs, n_in, "x")
         model.output_columns = _column_names("output_columns", outputs, n_out, "y")
-        model._set_arrays({key: np.ascontiguousarray(arrays[key]) for key in _ARRAY_KEYS})
+        model._set_arrays({key: np.ascontiguousarray(arrays[key]) for key in expected})
         model.metadata = metadata
         return model
 

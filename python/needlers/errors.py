@@ -9,9 +9,13 @@ from :class:`ValueError`, numerical failures from :class:`RuntimeError`, so gene
       inverted.
     - ``ConfigError`` (``ValueError``): a scene configuration has an unknown, missing or out-of-range key.
     - ``DatasetError`` (``ValueError``): a dataset folder is missing, corrupt, or from another configuration.
+    - ``SceneMismatchError`` (``ValueError``): a model is used on a scene other than the one it was trained
+      on.
     - ``SolverError`` (``RuntimeError``): a factorisation or linear solve failed (e.g. a singular system).
     - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values (inverted foam
       elements are counted in ``StepReport.tissue_inverted_elements``, not an error).
+
+Warnings derive from :class:`NeedlersWarning` (``UserWarning``); the CLI prints them as ``warning: ...``.
 """
 
 from __future__ import annotations
@@ -37,12 +41,24 @@ class DatasetError(NeedlersError, ValueError):
     """A dataset folder is missing, corrupt, or was made with a different configuration."""
 
 
+class SceneMismatchError(NeedlersError, ValueError):
+    """A model was trained on another scene than the one it is asked to steer; the message names both."""
+
+
 class SolverError(NeedlersError, RuntimeError):
     """A linear system could not be factorised or solved."""
 
 
 class DivergenceError(NeedlersError, RuntimeError):
     """A simulation diverged; the message says where."""
+
+
+class NeedlersWarning(UserWarning):
+    """Base class of every needlers warning."""
+
+
+class SceneMismatchWarning(NeedlersWarning):
+    """A model is used on a scene other than its own (allowed by the caller), or its scene is unknown."""
 
 
 __all__ = [
@@ -52,5 +68,8 @@ __all__ = [
     "InvalidMeshError",
     "InvalidParameterError",
     "NeedlersError",
+    "NeedlersWarning",
+    "SceneMismatchError",
+    "SceneMismatchWarning",
     "SolverError",
 ]
