@@ -105,7 +105,8 @@ def test_train_elm_reports_rmse_and_saves_provenance(
 
     npz_path, json_path = result.save(tmp_path / "models" / "elm")
     meta = json.loads(json_path.read_text())
-    assert meta["dataset_manifest_sha256"] == manifest_checksum(MANIFEST)
+    assert meta["dataset"] == {"path": str(tmp_path), "manifest_sha256": manifest_checksum(MANIFEST)}
+    assert meta["scene"] is None  # the synthetic manifest records no scene
     assert meta["test_rmse"]["overall_mm"] == result.test_rmse.overall_mm
     assert meta["extra"]["split_by"] == split_by
     loaded = ELMRegressor.load(npz_path)

@@ -68,7 +68,8 @@ def _model_is_current(model_path: Path, checksum: str) -> bool:
         model = ELMRegressor.load(model_path)
     except InvalidParameterError:
         return False
-    return bool(model.metadata.get("dataset_manifest_sha256") == checksum)
+    dataset = model.metadata.get("dataset")
+    return isinstance(dataset, dict) and dataset.get("manifest_sha256") == checksum
 
 
 def reproduce(

@@ -2,6 +2,10 @@
 
 RMSE is reported in mm per axis and overall, ``sqrt(mean over rows and axes of the squared error)``, the
 quantity compared with the paper's 0.164 mm test RMSE.
+
+:func:`train_elm` is one fit with given hyper-parameters; :mod:`needlers.recipes` chooses them by validation
+and :mod:`needlers.dagger` adds data aggregation, both from the pieces here (:func:`load_training_data`,
+:func:`fit_elm`, :class:`TrainResult`). A saved model records the scene and dataset it was trained on.
 """
 
 from __future__ import annotations
@@ -9,27 +13,22 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import polars as pl
 
+from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS
+from needlers.dataset.split import SplitBy
 from needlers.elm import Activation, ELMRegressor
 from needlers.errors import InvalidParameterError
+from needlers.provenance import dataset_scene_toml, scene_record
+from needlers.trajectories import Trajectory
 
-INPUT_COLUMNS: tuple[str, ...] = (
-    "effector_x_mm",
-    "effector_y_mm",
-    "effector_z_mm",
-    "error_x_mm",
-    "error_y_mm",
-    "error_z_mm",
-)
-OUTPUT_COLUMNS: tuple[str, ...] = ("command_x_mm", "command_y_mm", "command_z_mm")
 PAPER_TEST_RMSE_MM = 0.164
-SplitBy = Literal["row", "trajectory"]
 
 
 @dataclass(frozen=True)
@@ -76,21 +75,53 @@ class TrainResult:
     dataset_checksum: str
     split_by: SplitBy
     test_fraction: float
+    # ``{"name", "sha256"}`` of the dataset's scene (None: its manifest records none).
+    scene: dict[str, str | None] | None = None
+    # How the model was made (preset, validation table, DAgger rounds); empty for a plain fit.
+    recipe: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def measure(
+        cls,
+        model: ELMRegressor,
+        data: TrainingData,
+        train_df: pl.DataFrame,
+        test_df: pl.DataFrame,
+        *,
+        split_by: SplitBy,
+        test_fraction: float,
+        recipe: dict[str, Any] | None = None,
+    ) -> TrainResult:
+        """The result of ``model`` fitted on ``train_df`` of ``data``, scored on both parts."""
+        return cls(
+            model=model,
+            train_rmse=frame_rmse(model, train_df),
+            test_rmse=frame_rmse(model, test_df),
+            train_rows=int(train_df.height),
+            test_rows=int(test_df.height),
+            dataset_folder=data.folder,
+            dataset_checksum=data.manifest_sha256,
+            split_by=split_by,
+            test_fraction=float(test_fraction),
+            scene=data.scene,
+            recipe=dict(recipe) if recipe is not None else {},
+        )
 
     def save(self, path: str | Path) -> tuple[Path, Path]:
-        """Write the model as ``<path>.npz`` + ``<path>.json`` with the RMSE and dataset provenance."""
+        """Write the model as ``<path>.npz`` + ``<path>.json`` with the RMSE, scene and dataset provenance."""
         return self.model.save(
             path,
-            dataset_checksum=self.dataset_checksum,
+            scene=self.scene,
+            dataset={"path": str(self.dataset_folder), "manifest_sha256": self.dataset_checksum},
             train_rmse=self.train_rmse.as_dict(),
             test_rmse=self.test_rmse.as_dict(),
             extra={
-                "dataset_folder": str(self.dataset_folder),
                 "split_by": self.split_by,
                 "test_fraction": self.test_fraction,
                 "train_rows": self.train_rows,
                 "test_rows": self.test_rows,
                 "paper_test_rmse_mm": PAPER_TEST_RMSE_MM,
+                "recipe": self.recipe,
             },
         )
 
@@ -108,6 +139,86 @@ def _columns(df: Any, names: tuple[str, ...], role: str) -> npt.NDArray[np.float
     return np.asarray(df.select(list(names)).to_numpy(), dtype=np.float64)
 
 
+@dataclass(frozen=True)
+class TrainingData:
+    """A dataset's rows and what its manifest says about them (scene, noise, trajectories)."""
+
+    frame: pl.DataFrame
+    folder: Path
+    manifest_sha256: str
+    # The resolved scene the rows were simulated on; None when the manifest records none.
+    scene_toml: str | None
+    noise_m: float | None
+    seed: int | None
+    trajectories: tuple[Trajectory, ...]
+
+    @property
+    def scene(self) -> dict[str, str | None] | None:
+        return None if self.scene_toml is None else scene_record(self.scene_toml)
+
+
+def load_training_data(dataset_folder: str | Path) -> TrainingData:
+    """Read a dataset folder's rows and manifest."""
+    # Looked up at call time so that tests can substitute the dataset reader.
+    from needlers.dataset import load_manifest, read_dataset
+
+    folder = Path(dataset_folder)
+    manifest = load_manifest(folder)
+    configuration = manifest.get("configuration")
+    config = configuration if isinstance(configuration, dict) else {}
+    noise, seed = config.get("noise_m"), config.get("seed")
+    return TrainingData(
+        frame=read_dataset(folder),
+        folder=folder,
+        manifest_sha256=manifest_checksum(manifest),
+        scene_toml=dataset_scene_toml(manifest),
+        noise_m=float(noise) if isinstance(noise, (int, float)) else None,
+        seed=int(seed) if isinstance(seed, int) else None,
+        trajectories=tuple(Trajectory.from_dict(t) for t in config.get("trajectories", [])),
+    )
+
+
+def fit_elm(
+    frame: pl.DataFrame,
+    *,
+    hidden: int,
+    activation: Activation = "sigmoid",
+    ridge: float = 0.0,
+    seed: int = 0,
+    clip_inputs: bool = False,
+) -> ELMRegressor:
+    """One least-squares fit of an ELM on the input and output columns of ``frame``."""
+    model = ELMRegressor(
+        hidden=hidden, activation=activation, ridge=ridge, seed=seed, clip_inputs=clip_inputs
+    )
+    x = _columns(frame, INPUT_COLUMNS, "input")
+    y = _columns(frame, OUTPUT_COLUMNS, "output")
+    return model.fit(x, y, input_columns=INPUT_COLUMNS, output_columns=OUTPUT_COLUMNS)
+
+
+def frame_rmse(model: ELMRegressor, frame: pl.DataFrame) -> AxisRmse:
+    """Command RMSE of ``model`` on the rows of ``frame``."""
+    return command_rmse(
+        _columns(frame, OUTPUT_COLUMNS, "output"), model.predict(_columns(frame, INPUT_COLUMNS, "input"))
+    )
+
+
+def check_split(fraction: float, train_df: pl.DataFrame, test_df: pl.DataFrame, what: str = "test") -> None:
+    """Refuse a split that left one side empty."""
+    if train_df.height == 0 or test_df.height == 0:
+        raise InvalidParameterError(
+            f"`{what}_fraction` = {fraction} split {train_df.height + test_df.height} rows into "
+            f"{train_df.height} train and {test_df.height} {what} rows; both must be non-empty"
+        )
+
+
+def check_fraction(name: str, value: float) -> float:
+    fraction = float(value)
+    if not math.isfinite(fraction) or not 0.0 < fraction < 1.0:
+        raise InvalidParameterError(f"`{name}` must be in (0, 1), got {value!r}")
+    return fraction
+
+
 def train_elm(
     dataset_folder: str | Path,
     *,
@@ -117,49 +228,23 @@ def train_elm(
     seed: int = 0,
     test_fraction: float = 0.1,
     split_by: SplitBy = "row",
+    clip_inputs: bool = False,
 ) -> TrainResult:
     """Read a dataset folder, split it (seeded by ``seed``), fit an ELM and measure train/test RMSE."""
-    # Imported here so the ELM itself works without the dataset module's dependencies. The ignore covers
-    # the time before that module is merged; `unused-ignore` keeps strict mypy quiet afterwards.
-    from needlers.dataset import (  # type: ignore[import-not-found, unused-ignore]
-        load_manifest,
-        read_dataset,
-        split_rows,
-    )
+    from needlers.dataset import split_rows
 
     if split_by not in ("row", "trajectory"):
         raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {split_by!r}")
-    fraction = float(test_fraction)
-    if not math.isfinite(fraction) or not 0.0 < fraction < 1.0:
-        raise InvalidParameterError(f"`test_fraction` must be in (0, 1), got {test_fraction!r}")
-    model = ELMRegressor(hidden=hidden, activation=activation, ridge=ridge, seed=seed)
+    fraction = check_fraction("test_fraction", test_fraction)
+    ELMRegressor(hidden=hidden, activation=activation, ridge=ridge, seed=seed)  # checks before reading
 
-    folder = Path(dataset_folder)
-    checksum = manifest_checksum(load_manifest(folder))
-    frame = read_dataset(folder)
-    train_df, test_df = split_rows(frame, test_fraction=fraction, seed=seed, by=split_by)
-    if train_df.height == 0 or test_df.height == 0:
-        raise InvalidParameterError(
-            f"`test_fraction` = {fraction} split {frame.height} rows into {train_df.height} train and "
-            f"{test_df.height} test rows; both must be non-empty"
-        )
-    x_train = _columns(train_df, INPUT_COLUMNS, "input")
-    y_train = _columns(train_df, OUTPUT_COLUMNS, "output")
-    x_test = _columns(test_df, INPUT_COLUMNS, "input")
-    y_test = _columns(test_df, OUTPUT_COLUMNS, "output")
-
-    model.fit(x_train, y_train, input_columns=INPUT_COLUMNS, output_columns=OUTPUT_COLUMNS)
-    return TrainResult(
-        model=model,
-        train_rmse=command_rmse(y_train, model.predict(x_train)),
-        test_rmse=command_rmse(y_test, model.predict(x_test)),
-        train_rows=int(train_df.height),
-        test_rows=int(test_df.height),
-        dataset_folder=folder,
-        dataset_checksum=checksum,
-        split_by=split_by,
-        test_fraction=fraction,
+    data = load_training_data(dataset_folder)
+    train_df, test_df = split_rows(data.frame, test_fraction=fraction, seed=seed, by=split_by)
+    check_split(fraction, train_df, test_df)
+    model = fit_elm(
+        train_df, hidden=hidden, activation=activation, ridge=ridge, seed=seed, clip_inputs=clip_inputs
     )
+    return TrainResult.measure(model, data, train_df, test_df, split_by=split_by, test_fraction=fraction)
 
 
 __all__ = [
@@ -167,8 +252,15 @@ __all__ = [
     "OUTPUT_COLUMNS",
     "PAPER_TEST_RMSE_MM",
     "AxisRmse",
+    "SplitBy",
     "TrainResult",
+    "TrainingData",
+    "check_fraction",
+    "check_split",
     "command_rmse",
+    "fit_elm",
+    "frame_rmse",
+    "load_training_data",
     "manifest_checksum",
     "train_elm",
 ]
