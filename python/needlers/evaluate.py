@@ -42,6 +42,7 @@ from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.metrics import summarise, trajectory_metrics
 from needlers.plots import plot_example_paths, plot_rmse_distributions
+from needlers.provenance import check_model_scene
 from needlers.rollout import ElmController, run_insertion, steps_for
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory, curved_set
@@ -389,10 +390,14 @@ def evaluate(
     limit: int | None = None,
     overwrite: bool = False,
     on_run: Callable[[int, int], None] | None = None,
+    scene_label: str | None = None,
+    allow_scene_mismatch: bool = False,
 ) -> EvaluationSummary:
     """Run (or resume) the evaluation and write its results into ``out`` (see the module notes).
 
-    ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done).
+    ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done). A model
+    trained on another scene is refused (:class:`~needlers.errors.SceneMismatchError`, ``scene_label``
+    naming the evaluation's scene) unless ``allow_scene_mismatch``, which downgrades it to a warning.
     """
     started = time.perf_counter()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -402,6 +407,13 @@ def evaluate(
     npz_path, json_path = ELMRegressor.paths(model_path)
     sim = Simulator(scene_toml)
     scene_text = sim.scene_toml
+    check_model_scene(
+        model,
+        scene_text,
+        scene_label=scene_label,
+        allow_scene_mismatch=allow_scene_mismatch,
+        model_path=model_path,
+    )
     sets = evaluation_sets(scene_text, straight_grid=straight_grid, curved_count=curved_count, limit=limit)
     folder = Path(out)
     runs = folder / "runs"

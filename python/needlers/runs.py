@@ -39,6 +39,7 @@ from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError, NeedlersError
 from needlers.metrics import trajectory_metrics
 from needlers.plots import plot_tip_path
+from needlers.provenance import check_model_scene
 from needlers.rollout import ElmController, run_insertion, steps_for
 from needlers.simulation import Simulator, StepReport
 from needlers.snapshots import SnapshotWriter
@@ -114,8 +115,19 @@ def trajectory_from_mm(
         ) from None
 
 
-def load_controller(controller: str, model_path: str | Path | None) -> Literal["inverse"] | ElmController:
-    """``"inverse"``, or an :class:`ElmController` for the ELM saved at ``model_path``."""
+def load_controller(
+    controller: str,
+    model_path: str | Path | None,
+    *,
+    scene_text: str | None = None,
+    scene_label: str | None = None,
+    allow_scene_mismatch: bool = False,
+) -> Literal["inverse"] | ElmController:
+    """``"inverse"``, or an :class:`ElmController` for the ELM saved at ``model_path``.
+
+    With the resolved ``scene_text`` of the run, the model must have been trained on that scene
+    (:func:`needlers.provenance.check_model_scene`; ``scene_label`` names it in messages).
+    """
     if controller not in CONTROLLERS:
         raise InvalidParameterError(f"`controller` must be one of {list(CONTROLLERS)}, got {controller!r}")
     if controller == "inverse":
@@ -128,6 +140,14 @@ def load_controller(controller: str, model_path: str | Path | None) -> Literal["
         raise InvalidParameterError("the 'elm' controller needs `model` (the path of a saved ELM)")
     model = ELMRegressor.load(model_path)
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
+    if scene_text is not None:
+        check_model_scene(
+            model,
+            scene_text,
+            scene_label=scene_label,
+            allow_scene_mismatch=allow_scene_mismatch,
+            model_path=model_path,
+        )
     return ElmController(model)
 
 
@@ -438,11 +458,15 @@ def simulate(
     snapshots: int = 0,
     overwrite: bool = False,
     on_step: StepCallback | None = None,
+    scene_label: str | None = None,
+    allow_scene_mismatch: bool = False,
 ) -> RunSummary:
     """Run one simulation (closed loop, or open loop when ``open_loop`` names a mode) and write its folder.
 
     Inputs are checked before anything is simulated or written; errors are
-    :class:`~needlers.errors.NeedlersError` naming the parameter. When the simulation itself fails (e.g. a
+    :class:`~needlers.errors.NeedlersError` naming the parameter; an ELM trained on another scene is a
+    :class:`~needlers.errors.SceneMismatchError` unless ``allow_scene_mismatch`` (``scene_label`` names the
+    run's scene in that message). When the simulation itself fails (e.g. a
     :class:`~needlers.errors.DivergenceError`), the folder still receives the steps made so far
     (``log.parquet``, ``scene.toml``, ``summary.json`` with the error) and the error is raised again.
     """
@@ -462,7 +486,13 @@ def simulate(
     log = RunLog(closed_loop=open_loop is None)
     if open_loop is None:
         chosen = trajectory_from_mm(trajectory, end_mm, amplitude_mm=amplitude_mm, axis=axis)
-        steering = load_controller(controller, model_path)
+        steering = load_controller(
+            controller,
+            model_path,
+            scene_text=scene_text,
+            scene_label=scene_label,
+            allow_scene_mismatch=allow_scene_mismatch,
+        )
         settings.update(noise_mm=noise, seed=seed, model=None if model_path is None else str(model_path))
 
         def run() -> None:

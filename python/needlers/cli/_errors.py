@@ -1,22 +1,44 @@
 """How every command reports an expected failure (bad input, a failed simulation, an unreadable file): one
-line on stderr and exit code 1, without a traceback."""
+line on stderr and exit code 1, without a traceback; and a needlers warning: ``warning: <message>`` on
+stderr, as it is raised."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Any, TextIO
 
 import typer
 
-from needlers.errors import NeedlersError
+from needlers.errors import NeedlersError, NeedlersWarning
 
 
 @contextmanager
 def exit_on_error(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
     """Turns a :class:`NeedlersError` or :class:`OSError` raised in the block into ``error: <message>`` and
-    exit code 1; ``cleanup`` runs first (for example to stop a progress display)."""
+    exit code 1; ``cleanup`` runs first (for example to stop a progress display). A
+    :class:`NeedlersWarning` in the block is printed as ``warning: <message>``."""
     try:
-        yield
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", NeedlersWarning)
+            shown = warnings.showwarning
+
+            def show(
+                message: Warning | str,
+                category: type[Warning],
+                filename: str,
+                lineno: int,
+                file: TextIO | None = None,
+                line: str | None = None,
+            ) -> Any:
+                if issubclass(category, NeedlersWarning):
+                    typer.echo(f"warning: {message}", err=True)
+                else:
+                    shown(message, category, filename, lineno, file, line)
+
+            warnings.showwarning = show
+            yield
     except (NeedlersError, OSError) as error:
         if cleanup is not None:
             cleanup()

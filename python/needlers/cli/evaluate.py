@@ -19,7 +19,7 @@ from rich.progress import (
 )
 
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import SCENE_HELP
+from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
 from needlers.evaluate import EvaluationSummary
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.simulation import read_scene_file
@@ -91,6 +91,7 @@ def evaluate(
         int | None, typer.Option(help="Only the first N trajectories of each set (quick runs).")
     ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace runs made with another scene or model.")] = False,
+    allow_scene_mismatch: Annotated[bool, typer.Option(help=ALLOW_SCENE_MISMATCH_HELP)] = False,
 ) -> None:
     """Simulate both controllers on every trajectory and write results.md, results.parquet and plots."""
     counts = parse_grid(straight_grid, "--straight-grid")
@@ -109,6 +110,8 @@ def evaluate(
                 limit=limit,
                 overwrite=overwrite,
                 on_run=on_run,
+                scene_label=None if scene is None else str(scene),
+                allow_scene_mismatch=allow_scene_mismatch,
             )
     print_results(console, summary)
     if summary.failures:

@@ -11,7 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import SCENE_HELP
+from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
 from needlers.runs import RunSummary, default_run_folder
 from needlers.runs import simulate as run_simulate
 from needlers.simulation import read_scene_file
@@ -83,6 +83,7 @@ def simulate(
         int, typer.Option(help="Write ParaView snapshots every N steps into <out>/snapshots (0: none).")
     ] = 0,
     overwrite: Annotated[bool, typer.Option(help="Write into a non-empty run folder.")] = False,
+    allow_scene_mismatch: Annotated[bool, typer.Option(help=ALLOW_SCENE_MISMATCH_HELP)] = False,
 ) -> None:
     """Simulate one needle insertion and write log.parquet, scene.toml, summary.json and tip_path.png."""
     console = Console()
@@ -124,6 +125,8 @@ def simulate(
                 snapshots=snapshots,
                 overwrite=overwrite,
                 on_step=on_step,
+                scene_label=None if scene is None else str(scene),
+                allow_scene_mismatch=allow_scene_mismatch,
             )
         finally:
             progress.stop()
