@@ -400,7 +400,7 @@ class ELMRegressor:
             raise InvalidParameterError(f"`extra` must be JSON-serialisable and finite: {error}") from None
         npz_path.parent.mkdir(parents=True, exist_ok=True)
         with npz_path.open("wb") as handle:  # a file handle stops numpy from appending another suffix
-            np.savez(handle, **arrays)
+            np.savez(handle, **arrays)  # type: ignore[arg-type]  # numpy stubs type `allow_pickle` into **kwds
         json_path.write_text(text + "\n", encoding="utf-8")
         self.metadata = metadata
         return npz_path, json_path

@@ -11,6 +11,10 @@ controller turns the effector position and the tip-to-(noisy)-target error into 
 Before the first step the needle is aligned with the trajectory's chord (entry point to endpoint): the robot
 points the needle at the goal before inserting. For a straight trajectory that is its direction; a curved one
 must then be followed by steering.
+
+With ``teacher_labels=True`` an ELM rollout also asks the inverse controller what it would command at every
+state the ELM visits (``Simulator.inverse_command``, which does not step) and logs that as the row's
+command: the labels of data aggregation (:mod:`needlers.dagger`).
 """
 
 from __future__ import annotations
@@ -61,18 +65,25 @@ def run_insertion(
     seed: int = 0,
     on_step: Callable[[int, int], None] | None = None,
     on_report: Callable[[Simulator, StepReport, dict[str, Any]], None] | None = None,
+    teacher_labels: bool = False,
 ) -> pl.DataFrame:
     """Runs one insertion and returns its per-step log with the dataset schema (``needlers.dataset.schema``).
 
     ``on_step(k, total)`` is called after every step (for progress bars); ``on_report(sim, report, row)``
     too, with the simulator, the step's report (forces, timings, state after the step) and the row just
     logged. Simulation failures raise :class:`~needlers.errors.SolverError` or
-    :class:`~needlers.errors.DivergenceError` naming the step.
+    :class:`~needlers.errors.DivergenceError` naming the step. ``teacher_labels`` (ELM controller only):
+    the rows' ``command_*``, ``command_status`` and ``command_time_s`` are the inverse controller's at the
+    visited state instead of the executed ELM command.
     """
     if not (np.isfinite(noise_m) and noise_m >= 0.0):
         raise InvalidParameterError(f"`noise_m` must be a finite value >= 0 (m), got {noise_m!r}")
     if controller != "inverse" and not isinstance(controller, ElmController):
         raise InvalidParameterError(f"`controller` must be 'inverse' or an ElmController, got {controller!r}")
+    if teacher_labels and controller == "inverse":
+        raise InvalidParameterError(
+            "`teacher_labels` labels an ELM rollout; the inverse controller is the teacher"
+        )
     sim = Simulator(scene_toml)
     start = trajectory.point(0.0)
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
@@ -88,12 +99,12 @@ def run_insertion(
         tip = sim.tip_position_m
         punctured = sim.punctured
         error = target - tip
+        # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
+        # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
+        # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
+        travelled = min((k + 1) * dt * speed, trajectory.length_m)
+        ahead = trajectory.point_beyond(travelled + lookahead)
         if controller == "inverse":
-            # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
-            # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
-            # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
-            travelled = min((k + 1) * dt * speed, trajectory.length_m)
-            ahead = trajectory.point_beyond(travelled + lookahead)
             report, command = sim.step_inverse(target, ahead)
             displacement = command.displacement_m
             command_time, status = command.time_s, command.status
@@ -101,8 +112,14 @@ def run_insertion(
             t0 = time.perf_counter()
             c_mm = controller.command_mm(effector * _MM, error * _MM)
             command_time = time.perf_counter() - t0
+            if teacher_labels:
+                # Begins the step linearised about the previous (ELM) command, as the teacher's own
+                # rollouts are; step_toward then finishes it with the ELM's command.
+                label = sim.inverse_command(target, ahead)
             report = sim.step_toward(effector + c_mm / _MM)
             displacement, status = report.base_displacement_m, "elm"
+            if teacher_labels:
+                displacement, status, command_time = label.displacement_m, label.status, label.time_s
         row: dict[str, Any] = {
             "trajectory_id": trajectory.trajectory_id,
             "trajectory_kind": trajectory.kind,

@@ -1,4 +1,5 @@
-"""``needlers train``: fit the ELM on a dataset folder, save it and compare its RMSE with the paper."""
+"""``needlers train``: fit the ELM on a dataset folder with a recipe, optionally aggregate data (DAgger),
+save it and compare its RMSE with the paper."""
 
 from __future__ import annotations
 
@@ -10,55 +11,20 @@ from rich.console import Console
 from rich.table import Table
 
 from needlers.cli._errors import exit_on_error
-from needlers.elm import ACTIVATIONS, Activation
-from needlers.training import PAPER_TEST_RMSE_MM, SplitBy, train_elm
+from needlers.cli._options import SCENE_HELP
+from needlers.dagger import DaggerRound, train_with_dagger
+from needlers.recipes import PRESETS, resolve_recipe, train_recipe
+from needlers.simulation import read_scene_file
+from needlers.training import PAPER_TEST_RMSE_MM, TrainResult
 
 
-def train(
-    dataset_folder: Annotated[
-        Path,
-        typer.Argument(
-            help="Dataset folder (shards + manifest).", exists=True, file_okay=False, dir_okay=True
-        ),
-    ],
-    out: Annotated[
-        Path, typer.Option(help="Model path without suffix; writes <out>.npz and <out>.json.")
-    ] = Path("models/elm"),
-    hidden: Annotated[int, typer.Option(help="Hidden neurons.", min=1)] = 25,
-    activation: Annotated[str, typer.Option(help="'sigmoid', 'tanh' or 'relu'.")] = "sigmoid",
-    ridge: Annotated[float, typer.Option(help="Ridge alpha (0 = plain least squares).", min=0.0)] = 0.0,
-    seed: Annotated[int, typer.Option(help="Seed of the hidden layer and of the split.", min=0)] = 0,
-    test_fraction: Annotated[float, typer.Option(help="Share of rows held out for testing.")] = 0.1,
-    split: Annotated[str, typer.Option(help="Split by 'row' (as the paper) or by 'trajectory'.")] = "row",
-) -> None:
-    """Train the ELM command predictor and report train/test RMSE per axis."""
-    if activation not in ACTIVATIONS:
-        raise typer.BadParameter(
-            f"expected one of {list(ACTIVATIONS)}, got {activation!r}", param_hint="--activation"
-        )
-    if split not in ("row", "trajectory"):
-        raise typer.BadParameter(f"expected 'row' or 'trajectory', got {split!r}", param_hint="--split")
-    chosen_activation: Activation = (
-        "tanh" if activation == "tanh" else "relu" if activation == "relu" else "sigmoid"
-    )
-    chosen_split: SplitBy = "trajectory" if split == "trajectory" else "row"
-    console = Console()
-    with exit_on_error():  # bad input or unreadable files: a message, not a trace
-        result = train_elm(
-            dataset_folder,
-            hidden=hidden,
-            activation=chosen_activation,
-            ridge=ridge,
-            seed=seed,
-            test_fraction=test_fraction,
-            split_by=chosen_split,
-        )
-        npz_path, json_path = result.save(out)
-
+def _print_rmse(console: Console, result: TrainResult) -> None:
+    model = result.model
     table = Table(
         title="ELM command RMSE",
-        caption=f"{hidden} {activation} neurons, ridge {ridge:g}, seed {seed}; "
-        f"{result.train_rows} train / {result.test_rows} test rows split by {split}",
+        caption=f"{model.hidden} {model.activation} neurons, ridge {model.ridge:g}, seed {model.seed}, "
+        f"inputs {'clipped' if model.clip_inputs else 'not clipped'}; {result.train_rows} train / "
+        f"{result.test_rows} test rows split by {result.split_by}",
     )
     table.add_column("axis")
     table.add_column("train RMSE (mm)", justify="right")
@@ -75,4 +41,127 @@ def train(
         "overall", f"{train_rmse.overall_mm:.4f}", f"{test_rmse.overall_mm:.4f}", f"{PAPER_TEST_RMSE_MM:.3f}"
     )
     console.print(table)
+
+
+def _print_validation(console: Console, result: TrainResult) -> None:
+    selection = result.recipe.get("selection") or {}
+    rows = selection.get("validation_table") or []
+    if not rows:
+        return
+    table = Table(
+        title="validation on held-out trajectories",
+        caption=f"trajectories {selection['validation_trajectories']}; * = chosen",
+    )
+    for name in ("hidden", "ridge", "validation RMSE (mm)", ""):
+        table.add_column(name, justify="right")
+    for row in rows:
+        chosen = row["hidden"] == selection["hidden"] and row["ridge"] == selection["ridge"]
+        table.add_row(
+            str(row["hidden"]), f"{row['ridge']:g}", f"{row['validation_rmse_mm']:.4f}", "*" if chosen else ""
+        )
+    console.print(table)
+
+
+def train(
+    dataset_folder: Annotated[
+        Path,
+        typer.Argument(
+            help="Dataset folder (shards + manifest).", exists=True, file_okay=False, dir_okay=True
+        ),
+    ],
+    out: Annotated[
+        Path, typer.Option(help="Model path without suffix; writes <out>.npz and <out>.json.")
+    ] = Path("models/elm"),
+    preset: Annotated[
+        str,
+        typer.Option(
+            help="'paper' (25 sigmoid neurons, straight rows, one fit) or 'steer' (hidden size and ridge "
+            "chosen on held-out trajectories, inputs clipped to the training range)."
+        ),
+    ] = "paper",
+    hidden: Annotated[
+        int | None, typer.Option(help="Hidden neurons (overrides the preset; no search).", min=1)
+    ] = None,
+    activation: Annotated[
+        str | None, typer.Option(help="'sigmoid', 'tanh' or 'relu' (overrides the preset).")
+    ] = None,
+    ridge: Annotated[
+        float | None,
+        typer.Option(help="Ridge alpha, 0 = plain least squares (overrides the preset; no search).", min=0.0),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the hidden layer and of the splits.", min=0)] = 0,
+    test_fraction: Annotated[float, typer.Option(help="Share held out for testing.")] = 0.1,
+    split: Annotated[
+        str | None,
+        typer.Option(help="Test split by 'row' (as the paper) or by 'trajectory' (overrides the preset)."),
+    ] = None,
+    clip_inputs: Annotated[
+        bool | None,
+        typer.Option(
+            "--clip-inputs/--no-clip-inputs",
+            help="Clamp inputs to the training range (overrides the preset).",
+        ),
+    ] = None,
+    dagger_rounds: Annotated[
+        int, typer.Option(help="Rounds of data aggregation: roll out, label with the teacher, refit.", min=0)
+    ] = 0,
+    dagger_trajectories: Annotated[
+        int | None,
+        typer.Option(help="Rollouts per DAgger round (default: every training trajectory).", min=1),
+    ] = None,
+    scene: Annotated[
+        Path | None,
+        typer.Option(help=f"DAgger rollouts: {SCENE_HELP} Must be the dataset's scene (the default)."),
+    ] = None,
+) -> None:
+    """Train the ELM command predictor and report train/test RMSE per axis."""
+    if preset not in PRESETS:
+        raise typer.BadParameter(f"expected one of {list(PRESETS)}, got {preset!r}", param_hint="--preset")
+    console = Console()
+
+    def on_round(outcome: DaggerRound) -> None:
+        console.print(
+            f"DAgger round {outcome.round}: {outcome.completed} of {outcome.rollouts} rollouts completed, "
+            f"{outcome.rows_added} rows added ({outcome.training_rows} in all); learner vs teacher on its "
+            f"states {outcome.learner_command_rmse_mm:.4f} mm; rollout tip RMSE "
+            f"{outcome.rollout_tip_rmse_um:.0f} um; test RMSE after refit {outcome.test_rmse_mm:.4f} mm",
+            highlight=False,
+        )
+        for trajectory_id, error in outcome.stopped:
+            console.print(f"  trajectory {trajectory_id} stopped: {error}", highlight=False)
+
+    def on_rollout(round_index: int, done: int, total: int) -> None:
+        console.print(f"  round {round_index}: rollout {done} of {total} done", highlight=False)
+
+    with exit_on_error():  # bad input or unreadable files: a message, not a trace
+        recipe = resolve_recipe(
+            preset,
+            hidden=hidden,
+            ridge=ridge,
+            activation=activation,
+            split_by=split,
+            clip_inputs=clip_inputs,
+        )
+        if dagger_rounds == 0:
+            if dagger_trajectories is not None or scene is not None:
+                raise typer.BadParameter(
+                    "--dagger-trajectories and --scene apply to DAgger rounds", param_hint="--dagger-rounds"
+                )
+            result = train_recipe(dataset_folder, recipe, seed=seed, test_fraction=test_fraction)
+        else:
+            result = train_with_dagger(
+                dataset_folder,
+                recipe,
+                rounds=dagger_rounds,
+                trajectories=dagger_trajectories,
+                scene_toml=None if scene is None else read_scene_file(scene),
+                seed=seed,
+                test_fraction=test_fraction,
+                on_round=on_round,
+                on_rollout=on_rollout,
+            )
+        npz_path, json_path = result.save(out)
+
+    _print_validation(console, result)
+    _print_rmse(console, result)
     console.print(f"saved {npz_path} and {json_path}")

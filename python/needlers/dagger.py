@@ -1,0 +1,222 @@
+"""Data aggregation (DAgger, Ross, Gordon and Bagnell 2011): train the ELM on the states it visits itself.
+
+A model fitted on the teacher's insertions meets, in closed loop, states the teacher never produced (its
+own errors compound), and its command error there is several times that on the teacher's states. Each
+round here
+
+1. rolls the current model out in the simulator on the dataset's training trajectories (the test
+   trajectories are never used; ``trajectories`` keeps an evenly spaced subset), with the dataset's target
+   noise, on a seed of its own per round and trajectory;
+2. labels every visited state with the inverse controller's command there
+   (:func:`needlers.rollout.run_insertion` with ``teacher_labels``);
+3. adds those rows to the training rows and refits the recipe's chosen ``(hidden, ridge)``.
+
+A rollout that stops (the simulation fails, for example on inverted elements) keeps the rows made until
+then: those are the states the learner most needs labels for.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from needlers.dataset.schema import COLUMNS
+from needlers.errors import InvalidParameterError, NeedlersError, SceneMismatchError
+from needlers.metrics import trajectory_metrics
+from needlers.provenance import scene_sha256
+from needlers.recipes import Recipe, fit_recipe, split_data
+from needlers.rollout import ElmController, run_insertion
+from needlers.simulation import Simulator
+from needlers.training import TrainingData, TrainResult, fit_elm, frame_rmse, load_training_data
+from needlers.trajectories import Trajectory
+
+__all__ = ["DaggerRound", "rollout_seed", "train_with_dagger"]
+
+
+@dataclass(frozen=True)
+class DaggerRound:
+    """What one round did: its rollouts, the rows they added and the refitted model's test RMSE."""
+
+    round: int
+    rollouts: int
+    completed: int
+    rows_added: int
+    training_rows: int
+    # The learner's command error against the teacher's labels on the states it visited (before refit), mm.
+    learner_command_rmse_mm: float
+    # Mean tip RMSE of the rollouts against the clean target (um), over those that punctured.
+    rollout_tip_rmse_um: float
+    test_rmse_mm: float
+    stopped: tuple[tuple[int, str], ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """As JSON: NaN (no rows, or no punctured rollout) becomes ``None``."""
+        record = {
+            k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in asdict(self).items()
+        }
+        record["stopped"] = [{"trajectory_id": i, "error": e} for i, e in self.stopped]
+        return record
+
+
+def rollout_seed(seed: int, round_index: int, trajectory_id: int) -> int:
+    """Target-noise seed of one rollout, keyed by round and trajectory (independent of the dataset's)."""
+    sequence = np.random.SeedSequence(entropy=seed, spawn_key=(round_index, trajectory_id, 1))
+    return int(sequence.generate_state(1, np.uint64)[0])
+
+
+def _pick(trajectories: list[Trajectory], count: int | None) -> list[Trajectory]:
+    if count is None or count >= len(trajectories):
+        return trajectories
+    indices = np.unique(np.linspace(0, len(trajectories) - 1, count).round().astype(int))
+    return [trajectories[i] for i in indices]
+
+
+def _labelled_rollout(
+    trajectory: Trajectory, controller: ElmController, scene_toml: str, noise_m: float, seed: int
+) -> tuple[pl.DataFrame, str | None]:
+    """One labelled rollout: its rows (up to where it stopped) and the error that stopped it, if any."""
+    rows: list[dict[str, Any]] = []
+    error: str | None = None
+    try:
+        run_insertion(
+            trajectory,
+            scene_toml=scene_toml,
+            controller=controller,
+            noise_m=noise_m,
+            seed=seed,
+            teacher_labels=True,
+            on_report=lambda sim, report, row: rows.append(row),
+        )
+    except NeedlersError as failure:
+        error = f"{type(failure).__name__}: {failure}"
+    schema = {c.name: c.dtype for c in COLUMNS}
+    return pl.DataFrame(rows, schema=schema) if rows else pl.DataFrame(schema=schema), error
+
+
+def _scene(data: TrainingData, scene_toml: str | None) -> str:
+    """The dataset's scene; a given ``scene_toml`` must resolve to the same one."""
+    if data.scene_toml is None and scene_toml is None:
+        raise InvalidParameterError(
+            f"{str(data.folder)!r} does not record its scene; pass the scene it was generated on"
+        )
+    if scene_toml is None:
+        return str(data.scene_toml)
+    resolved = Simulator(scene_toml).scene_toml
+    if data.scene_toml is not None and scene_sha256(resolved) != scene_sha256(data.scene_toml):
+        raise SceneMismatchError(
+            f"the DAgger scene (sha256 {scene_sha256(resolved)[:12]}) is not the scene dataset "
+            f"{str(data.folder)!r} was generated on (sha256 {scene_sha256(data.scene_toml)[:12]}); "
+            "the teacher must label states of the scene its demonstrations come from"
+        )
+    return resolved
+
+
+def train_with_dagger(
+    dataset: str | Path | TrainingData,
+    recipe: Recipe,
+    *,
+    rounds: int,
+    trajectories: int | None = None,
+    scene_toml: str | None = None,
+    seed: int = 0,
+    test_fraction: float = 0.1,
+    on_round: Callable[[DaggerRound], None] | None = None,
+    on_rollout: Callable[[int, int, int], None] | None = None,
+) -> TrainResult:
+    """Train with ``recipe`` on the dataset, then run ``rounds`` rounds of data aggregation (module notes).
+
+    ``trajectories`` caps the rollouts per round; ``scene_toml`` (default: the dataset's scene) must be the
+    dataset's scene. ``on_round(round)`` reports each finished round, ``on_rollout(round, done, total)``
+    each rollout. The result's ``recipe`` holds the selection and every round; its train RMSE is over the
+    aggregated rows, its test RMSE over the dataset's test rows.
+    """
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+        raise InvalidParameterError(f"`rounds` must be an integer >= 0, got {rounds!r}")
+    if trajectories is not None and (
+        isinstance(trajectories, bool) or not isinstance(trajectories, int) or trajectories < 1
+    ):
+        raise InvalidParameterError(f"`trajectories` must be an integer >= 1 or None, got {trajectories!r}")
+    data = dataset if isinstance(dataset, TrainingData) else load_training_data(dataset)
+    scene = _scene(data, scene_toml) if rounds > 0 else ""
+    noise_m = data.noise_m if data.noise_m is not None else 0.0
+    train_df, test_df = split_data(data, recipe, seed=seed, test_fraction=test_fraction)
+    model, selection = fit_recipe(train_df, recipe, seed=seed)
+
+    train_ids = set(int(i) for i in train_df["trajectory_id"].unique())
+    test_ids = set(int(i) for i in test_df["trajectory_id"].unique())
+    # A row split leaves every trajectory in both parts; the rollouts then use all of them.
+    pool = [t for t in data.trajectories if t.trajectory_id in train_ids - test_ids] or [
+        t for t in data.trajectories if t.trajectory_id in train_ids
+    ]
+    if rounds > 0 and not pool:
+        raise InvalidParameterError(f"{str(data.folder)!r} records no training trajectories to roll out")
+    chosen = _pick(pool, trajectories)
+    aggregated = train_df
+    history: list[DaggerRound] = []
+    for round_index in range(1, rounds + 1):
+        controller = ElmController(model)
+        frames: list[pl.DataFrame] = []
+        stopped: list[tuple[int, str]] = []
+        for done, trajectory in enumerate(chosen, start=1):
+            seed_k = rollout_seed(seed, round_index, trajectory.trajectory_id)
+            frame, error = _labelled_rollout(trajectory, controller, scene, noise_m, seed_k)
+            if frame.height:
+                frames.append(frame)
+            if error is not None:
+                stopped.append((trajectory.trajectory_id, error))
+            if on_rollout is not None:
+                on_rollout(round_index, done, len(chosen))
+        added = pl.concat(frames) if frames else aggregated.clear()
+        learner = frame_rmse(model, added).overall_mm if added.height else float("nan")
+        tips = (
+            trajectory_metrics(added, keys=("trajectory_id",))["tip_rmse_um"].drop_nans().mean()
+            if added.height
+            else None
+        )
+        aggregated = pl.concat([aggregated, added])
+        model = fit_elm(
+            aggregated,
+            hidden=selection.hidden,
+            activation=recipe.activation,
+            ridge=selection.ridge,
+            seed=seed,
+            clip_inputs=recipe.clip_inputs,
+        )
+        outcome = DaggerRound(
+            round=round_index,
+            rollouts=len(chosen),
+            completed=len(chosen) - len(stopped),
+            rows_added=int(added.height),
+            training_rows=int(aggregated.height),
+            learner_command_rmse_mm=float(learner),
+            rollout_tip_rmse_um=float(tips) if isinstance(tips, (int, float)) else float("nan"),
+            test_rmse_mm=frame_rmse(model, test_df).overall_mm,
+            stopped=tuple(stopped),
+        )
+        history.append(outcome)
+        if on_round is not None:
+            on_round(outcome)
+    return TrainResult.measure(
+        model,
+        data,
+        aggregated,
+        test_df,
+        split_by=recipe.split_by,
+        test_fraction=test_fraction,
+        recipe={
+            "preset": recipe.to_dict(),
+            "selection": selection.to_dict(),
+            "dagger": {
+                "rounds": rounds,
+                "trajectories": [t.trajectory_id for t in chosen] if rounds else [],
+                "noise_m": noise_m,
+                "history": [r.to_dict() for r in history],
+            },
+        },
+    )

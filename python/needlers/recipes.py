@@ -1,0 +1,206 @@
+"""Training recipes of the learned controller: the paper's one fit, and hyper-parameters chosen by validation.
+
+- ``paper``: the paper's configuration. 25 sigmoid neurons, inputs ``(E_ff, e)``, straight trajectories
+  only, one least-squares fit on 90 % of the rows (split by row), no input clipping.
+- ``steer``: hidden size and ridge chosen on held-out *trajectories*. The test trajectories are set aside
+  first (split by trajectory); of the rest, ``validation_fraction`` of the trajectories validate every
+  ``(hidden, ridge)`` pair of the grid, fitted on the others; the pair with the lowest validation command
+  RMSE is refitted on all non-test rows. Inputs are clipped to the training range at inference. The grid is
+  small: hidden {100, 200, 400, 800} x ridge {1e-3, 1e-2, 1e-1}, around what held-out trajectories preferred
+  on the ``steerable`` scene (25 neurons are too few to represent the teacher's depth-dependent gain).
+
+Rows are never split inside a trajectory for validation: consecutive rows of one insertion are nearly
+equal, so a row split would validate on the training data and always pick the largest model.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from needlers.elm import ACTIVATIONS, Activation, ELMRegressor
+from needlers.errors import InvalidParameterError
+from needlers.training import (
+    SplitBy,
+    TrainingData,
+    TrainResult,
+    check_fraction,
+    check_split,
+    fit_elm,
+    frame_rmse,
+    load_training_data,
+)
+
+__all__ = ["PRESETS", "Recipe", "Selection", "fit_recipe", "resolve_recipe", "split_data", "train_recipe"]
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """How to train: candidate hyper-parameters, data kept, split and inference clipping."""
+
+    name: str
+    hidden: tuple[int, ...]
+    ridge: tuple[float, ...]
+    activation: Activation = "sigmoid"
+    split_by: SplitBy = "row"
+    clip_inputs: bool = False
+    # Trajectory kinds trained on ("straight", "curved"); None keeps every row.
+    kinds: tuple[str, ...] | None = None
+    # Share of the non-test trajectories that validates the candidates (used only with several of them).
+    validation_fraction: float = 0.2
+
+    @property
+    def candidates(self) -> list[tuple[int, float]]:
+        return list(itertools.product(self.hidden, self.ridge))
+
+    def to_dict(self) -> dict[str, Any]:
+        record = asdict(self)
+        record["hidden"], record["ridge"] = list(self.hidden), list(self.ridge)
+        record["kinds"] = None if self.kinds is None else list(self.kinds)
+        return record
+
+
+PRESETS: dict[str, Recipe] = {
+    "paper": Recipe("paper", hidden=(25,), ridge=(0.0,), kinds=("straight",)),
+    "steer": Recipe(
+        "steer",
+        hidden=(100, 200, 400, 800),
+        ridge=(1e-3, 1e-2, 1e-1),
+        split_by="trajectory",
+        clip_inputs=True,
+    ),
+}
+
+
+def resolve_recipe(
+    preset: str = "paper",
+    *,
+    hidden: int | None = None,
+    ridge: float | None = None,
+    activation: str | None = None,
+    split_by: str | None = None,
+    clip_inputs: bool | None = None,
+) -> Recipe:
+    """The preset ``preset`` with every given value pinned (a pinned ``hidden`` or ``ridge`` is no longer
+    searched)."""
+    if preset not in PRESETS:
+        raise InvalidParameterError(f"`preset` must be one of {list(PRESETS)}, got {preset!r}")
+    recipe = PRESETS[preset]
+    if hidden is not None:
+        ELMRegressor(hidden=hidden)  # checks the value
+        recipe = replace(recipe, hidden=(int(hidden),))
+    if ridge is not None:
+        ELMRegressor(ridge=ridge)
+        recipe = replace(recipe, ridge=(float(ridge),))
+    if activation is not None:
+        if activation not in ACTIVATIONS:
+            raise InvalidParameterError(
+                f"`activation` must be one of {list(ACTIVATIONS)}, got {activation!r}"
+            )
+        recipe = replace(recipe, activation=activation)  # type: ignore[arg-type]
+    if split_by is not None:
+        if split_by not in ("row", "trajectory"):
+            raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {split_by!r}")
+        recipe = replace(recipe, split_by=split_by)  # type: ignore[arg-type]
+    if clip_inputs is not None:
+        recipe = replace(recipe, clip_inputs=bool(clip_inputs))
+    return recipe
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The chosen ``(hidden, ridge)`` and, when several were tried, the validation table behind it."""
+
+    hidden: int
+    ridge: float
+    # One row per candidate: hidden, ridge, validation_rmse_mm; empty when nothing was searched.
+    table: tuple[dict[str, float], ...] = ()
+    validation_trajectories: tuple[int, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "hidden": self.hidden,
+            "ridge": self.ridge,
+            "selected_by": "validation" if self.table else "fixed",
+            "validation_trajectories": list(self.validation_trajectories),
+            "validation_table": [dict(row) for row in self.table],
+        }
+
+
+def split_data(
+    data: TrainingData, recipe: Recipe, *, seed: int, test_fraction: float
+) -> tuple[pl.DataFrame, pl.DataFrame]:
+    """The recipe's rows (its trajectory kinds) split into ``(train, test)`` by its ``split_by``."""
+    from needlers.dataset import split_rows
+
+    fraction = check_fraction("test_fraction", test_fraction)
+    frame = data.frame
+    if recipe.kinds is not None:
+        frame = frame.filter(pl.col("trajectory_kind").is_in(list(recipe.kinds)))
+        if frame.height == 0:
+            raise InvalidParameterError(
+                f"recipe {recipe.name!r} trains on {list(recipe.kinds)} trajectories; "
+                f"{str(data.folder)!r} has none"
+            )
+    train_df, test_df = split_rows(frame, test_fraction=fraction, seed=seed, by=recipe.split_by)
+    check_split(fraction, train_df, test_df)
+    return train_df, test_df
+
+
+def select(train_df: pl.DataFrame, recipe: Recipe, *, seed: int) -> Selection:
+    """Choose ``(hidden, ridge)`` among the recipe's candidates on held-out trajectories of ``train_df``."""
+    from needlers.dataset import split_rows
+
+    candidates = recipe.candidates
+    if len(candidates) == 1:
+        return Selection(*candidates[0])
+    fraction = check_fraction("validation_fraction", recipe.validation_fraction)
+    fit_df, validation_df = split_rows(train_df, test_fraction=fraction, seed=seed, by="trajectory")
+    check_split(fraction, fit_df, validation_df, what="validation")
+    table = []
+    for hidden, ridge in candidates:
+        model = fit_elm(fit_df, hidden=hidden, activation=recipe.activation, ridge=ridge, seed=seed)
+        rmse = frame_rmse(model, validation_df).overall_mm
+        table.append({"hidden": hidden, "ridge": ridge, "validation_rmse_mm": rmse})
+    best = min(table, key=lambda row: (row["validation_rmse_mm"], row["hidden"]))
+    if not math.isfinite(best["validation_rmse_mm"]):
+        raise InvalidParameterError("no candidate of the recipe gave a finite validation RMSE")
+    ids = sorted(int(i) for i in validation_df["trajectory_id"].unique())
+    return Selection(int(best["hidden"]), float(best["ridge"]), tuple(table), tuple(ids))
+
+
+def fit_recipe(train_df: pl.DataFrame, recipe: Recipe, *, seed: int) -> tuple[ELMRegressor, Selection]:
+    """Select the hyper-parameters on ``train_df`` and fit the chosen pair on all of it."""
+    selection = select(train_df, recipe, seed=seed)
+    model = fit_elm(
+        train_df,
+        hidden=selection.hidden,
+        activation=recipe.activation,
+        ridge=selection.ridge,
+        seed=seed,
+        clip_inputs=recipe.clip_inputs,
+    )
+    return model, selection
+
+
+def train_recipe(
+    dataset: str | Path | TrainingData, recipe: Recipe, *, seed: int = 0, test_fraction: float = 0.1
+) -> TrainResult:
+    """Train a model on a dataset folder (or its loaded :class:`TrainingData`) with ``recipe``."""
+    data = dataset if isinstance(dataset, TrainingData) else load_training_data(dataset)
+    train_df, test_df = split_data(data, recipe, seed=seed, test_fraction=test_fraction)
+    model, selection = fit_recipe(train_df, recipe, seed=seed)
+    return TrainResult.measure(
+        model,
+        data,
+        train_df,
+        test_df,
+        split_by=recipe.split_by,
+        test_fraction=test_fraction,
+        recipe={"preset": recipe.to_dict(), "selection": selection.to_dict()},
+    )
