@@ -13,12 +13,12 @@ from typing import Any
 
 import polars as pl
 import pytest
-from test_training import MANIFEST, synthetic_frame
 from typer.testing import CliRunner
 
 from needlers.cli import app
 from needlers.errors import InvalidParameterError
 from needlers.recipes import PRESETS, resolve_recipe, train_recipe
+from test_training import MANIFEST, synthetic_frame
 
 runner = CliRunner()
 TRAJECTORIES = 16
