@@ -103,4 +103,5 @@ def test_evaluate_refuses_a_model_from_another_scene(model_path: Path, tmp_path:
         warnings.simplefilter("error")  # the CLI must print the warning, not leave it to Python
         allowed = runner.invoke(app, [*args, "--allow-scene-mismatch"])
     assert allowed.exit_code == 0, allowed.output
-    assert "warning:" in allowed.output and (tmp_path / "r" / "results.md").is_file()
+    assert "warning:" in allowed.output
+    assert "(25 sigmoid neurons, ridge 0)" in (tmp_path / "r" / "results.md").read_text()

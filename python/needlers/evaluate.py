@@ -321,6 +321,22 @@ def _pm(mean: Any, std: Any, digits: int = 0) -> str:
     return f"{mean:.{digits}f} ± {spread}"
 
 
+def _model_description(model: ELMRegressor) -> str:
+    """Size, ridge, clipping and, when the model records them, its recipe and DAgger rounds."""
+    parts = [f"{model.hidden} {model.activation} neurons, ridge {model.ridge:g}"]
+    if model.clip_inputs:
+        parts.append("inputs clipped to the training range")
+    extra = model.metadata.get("extra")
+    recipe = extra.get("recipe") if isinstance(extra, dict) else None
+    if isinstance(recipe, dict) and recipe:
+        preset = recipe.get("preset") or {}
+        dagger = recipe.get("dagger") or {}
+        parts.append(f"recipe {preset.get('name')!r}")
+        if dagger.get("rounds"):
+            parts.append(f"{dagger['rounds']} DAgger rounds")
+    return ", ".join(parts)
+
+
 def _markdown(
     summary: pl.DataFrame,
     times: pl.DataFrame,
@@ -336,7 +352,8 @@ def _markdown(
         "# Evaluation: inverse FE controller vs ELM",
         "",
         f"needlers {__version__}, {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}. "
-        f"Model `{model_path}`. Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
+        f"Model `{model_path}` ({_model_description(model)}). "
+        f"Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
         f"(noise-free targets). Runs: {counts[0]} simulated, {counts[1]} reused, {counts[2]} failed.",
         "",
         "Tip RMSE: per trajectory, RMSE of the tip-to-target distance over the punctured steps against the "
