@@ -23,6 +23,7 @@ from typing import Any
 
 import polars as pl
 
+from needlers.dataset.split import split_rows
 from needlers.elm import ACTIVATIONS, Activation, ELMRegressor
 from needlers.errors import InvalidParameterError
 from needlers.training import (
@@ -36,7 +37,16 @@ from needlers.training import (
     load_training_data,
 )
 
-__all__ = ["PRESETS", "Recipe", "Selection", "fit_recipe", "resolve_recipe", "split_data", "train_recipe"]
+__all__ = [
+    "PRESETS",
+    "Recipe",
+    "Selection",
+    "fit_recipe",
+    "resolve_recipe",
+    "select",
+    "split_data",
+    "train_recipe",
+]
 
 
 @dataclass(frozen=True)
@@ -136,8 +146,6 @@ def split_data(
     data: TrainingData, recipe: Recipe, *, seed: int, test_fraction: float
 ) -> tuple[pl.DataFrame, pl.DataFrame]:
     """The recipe's rows (its trajectory kinds) split into ``(train, test)`` by its ``split_by``."""
-    from needlers.dataset import split_rows
-
     fraction = check_fraction("test_fraction", test_fraction)
     frame = data.frame
     if recipe.kinds is not None:
@@ -154,8 +162,6 @@ def split_data(
 
 def select(train_df: pl.DataFrame, recipe: Recipe, *, seed: int) -> Selection:
     """Choose ``(hidden, ridge)`` among the recipe's candidates on held-out trajectories of ``train_df``."""
-    from needlers.dataset import split_rows
-
     candidates = recipe.candidates
     if len(candidates) == 1:
         return Selection(*candidates[0])

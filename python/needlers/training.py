@@ -22,7 +22,7 @@ import numpy.typing as npt
 import polars as pl
 
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS
-from needlers.dataset.split import SplitBy
+from needlers.dataset.split import SplitBy, split_rows
 from needlers.elm import Activation, ELMRegressor
 from needlers.errors import InvalidParameterError
 from needlers.provenance import dataset_scene_toml, scene_record
@@ -213,6 +213,7 @@ def check_split(fraction: float, train_df: pl.DataFrame, test_df: pl.DataFrame, 
 
 
 def check_fraction(name: str, value: float) -> float:
+    """``value`` as a float in (0, 1), or an error naming ``name``."""
     fraction = float(value)
     if not math.isfinite(fraction) or not 0.0 < fraction < 1.0:
         raise InvalidParameterError(f"`{name}` must be in (0, 1), got {value!r}")
@@ -231,8 +232,6 @@ def train_elm(
     clip_inputs: bool = False,
 ) -> TrainResult:
     """Read a dataset folder, split it (seeded by ``seed``), fit an ELM and measure train/test RMSE."""
-    from needlers.dataset import split_rows
-
     if split_by not in ("row", "trajectory"):
         raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {split_by!r}")
     fraction = check_fraction("test_fraction", test_fraction)
