@@ -60,11 +60,14 @@ def parse_grid(text: str | None, option: str) -> tuple[int, int] | None:
 
 def print_results(console: Console, summary: EvaluationSummary) -> None:
     """The results table as written to results.md, and where the files are."""
-    console.print((summary.out / "results.md").read_text(encoding="utf-8"), highlight=False, markup=False)
+    # soft_wrap: printed as written (rich would break the Markdown tables' rows at the terminal width)
+    text = (summary.out / "results.md").read_text(encoding="utf-8")
+    console.print(text, highlight=False, markup=False, soft_wrap=True)
     console.print(
         f"{summary.simulated} runs simulated, {summary.reused} reused, {len(summary.failures)} failed "
         f"in {summary.wall_time_s:.1f} s; results in {summary.out}",
         highlight=False,
+        soft_wrap=True,
     )
 
 

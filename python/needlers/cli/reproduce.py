@@ -67,6 +67,7 @@ def reproduce(
         f"model {summary.model_path} ({'trained' if summary.trained else 'kept'}), test RMSE {rmse} "
         f"(paper {PAPER_TEST_RMSE_MM} mm); total {summary.wall_time_s:.1f} s",
         highlight=False,
+        soft_wrap=True,
     )
     print_results(console, summary.evaluation)
     if summary.evaluation.failures:
