@@ -42,6 +42,7 @@ from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.metrics import summarise, trajectory_metrics
 from needlers.plots import plot_example_paths, plot_rmse_distributions
+from needlers.provenance import check_model_scene
 from needlers.rollout import ElmController, run_insertion, steps_for
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory, curved_set
@@ -320,6 +321,22 @@ def _pm(mean: Any, std: Any, digits: int = 0) -> str:
     return f"{mean:.{digits}f} ± {spread}"
 
 
+def _model_description(model: ELMRegressor) -> str:
+    """Size, ridge, clipping and, when the model records them, its recipe and DAgger rounds."""
+    parts = [f"{model.hidden} {model.activation} neurons, ridge {model.ridge:g}"]
+    if model.clip_inputs:
+        parts.append("inputs clipped to the training range")
+    extra = model.metadata.get("extra")
+    recipe = extra.get("recipe") if isinstance(extra, dict) else None
+    if isinstance(recipe, dict) and recipe:
+        preset = recipe.get("preset") or {}
+        dagger = recipe.get("dagger") or {}
+        parts.append(f"recipe {preset.get('name')!r}")
+        if dagger.get("rounds"):
+            parts.append(f"{dagger['rounds']} DAgger rounds")
+    return ", ".join(parts)
+
+
 def _markdown(
     summary: pl.DataFrame,
     times: pl.DataFrame,
@@ -335,7 +352,8 @@ def _markdown(
         "# Evaluation: inverse FE controller vs ELM",
         "",
         f"needlers {__version__}, {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}. "
-        f"Model `{model_path}`. Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
+        f"Model `{model_path}` ({_model_description(model)}). "
+        f"Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
         f"(noise-free targets). Runs: {counts[0]} simulated, {counts[1]} reused, {counts[2]} failed.",
         "",
         "Tip RMSE: per trajectory, RMSE of the tip-to-target distance over the punctured steps against the "
@@ -389,10 +407,14 @@ def evaluate(
     limit: int | None = None,
     overwrite: bool = False,
     on_run: Callable[[int, int], None] | None = None,
+    scene_label: str | None = None,
+    allow_scene_mismatch: bool = False,
 ) -> EvaluationSummary:
     """Run (or resume) the evaluation and write its results into ``out`` (see the module notes).
 
-    ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done).
+    ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done). A model
+    trained on another scene is refused (:class:`~needlers.errors.SceneMismatchError`, ``scene_label``
+    naming the evaluation's scene) unless ``allow_scene_mismatch``, which downgrades it to a warning.
     """
     started = time.perf_counter()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -402,6 +424,13 @@ def evaluate(
     npz_path, json_path = ELMRegressor.paths(model_path)
     sim = Simulator(scene_toml)
     scene_text = sim.scene_toml
+    check_model_scene(
+        model,
+        scene_text,
+        scene_label=scene_label,
+        allow_scene_mismatch=allow_scene_mismatch,
+        model_path=model_path,
+    )
     sets = evaluation_sets(scene_text, straight_grid=straight_grid, curved_count=curved_count, limit=limit)
     folder = Path(out)
     runs = folder / "runs"

@@ -19,7 +19,7 @@ from rich.progress import (
 )
 
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import SCENE_HELP
+from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
 from needlers.evaluate import EvaluationSummary
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.simulation import read_scene_file
@@ -60,11 +60,14 @@ def parse_grid(text: str | None, option: str) -> tuple[int, int] | None:
 
 def print_results(console: Console, summary: EvaluationSummary) -> None:
     """The results table as written to results.md, and where the files are."""
-    console.print((summary.out / "results.md").read_text(encoding="utf-8"), highlight=False, markup=False)
+    # soft_wrap: printed as written (rich would break the Markdown tables' rows at the terminal width)
+    text = (summary.out / "results.md").read_text(encoding="utf-8")
+    console.print(text, highlight=False, markup=False, soft_wrap=True)
     console.print(
         f"{summary.simulated} runs simulated, {summary.reused} reused, {len(summary.failures)} failed "
         f"in {summary.wall_time_s:.1f} s; results in {summary.out}",
         highlight=False,
+        soft_wrap=True,
     )
 
 
@@ -91,6 +94,7 @@ def evaluate(
         int | None, typer.Option(help="Only the first N trajectories of each set (quick runs).")
     ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace runs made with another scene or model.")] = False,
+    allow_scene_mismatch: Annotated[bool, typer.Option(help=ALLOW_SCENE_MISMATCH_HELP)] = False,
 ) -> None:
     """Simulate both controllers on every trajectory and write results.md, results.parquet and plots."""
     counts = parse_grid(straight_grid, "--straight-grid")
@@ -109,6 +113,8 @@ def evaluate(
                 limit=limit,
                 overwrite=overwrite,
                 on_run=on_run,
+                scene_label=None if scene is None else str(scene),
+                allow_scene_mismatch=allow_scene_mismatch,
             )
     print_results(console, summary)
     if summary.failures:
