@@ -88,7 +88,9 @@ class CaseSet:
             Quantity("pivot_tip_x_um", "pivot", "pivot: tip deflection x", "um"),
             Quantity("pivot_lateral_force_sum_n", "pivot", "pivot: tip + shaft lateral force sum", "N"),
             Quantity("pivot_net_lateral_force_x_n", "pivot", "pivot: net lateral force x", "N"),
-            Quantity("pivot_max_foam_displacement_mm", "pivot", "pivot: max foam displacement, nodes", "mm"),
+            Quantity(
+                "pivot_max_foam_displacement_mm", "pivot", "pivot: max foam displacement at a node", "mm"
+            ),
             Quantity(
                 "pivot_max_probe_displacement_mm",
                 "pivot",
