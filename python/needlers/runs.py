@@ -401,7 +401,8 @@ def default_run_folder(label: str) -> Path:
     return RUNS_DIR / f"{datetime.now().strftime('%Y%m%d-%H%M%S')}-{label}"
 
 
-def _prepare_folder(out: Path, overwrite: bool) -> None:
+def prepare_folder(out: Path, overwrite: bool) -> None:
+    """Creates ``out``; refuses a file there, or a non-empty folder unless ``overwrite``."""
     if out.exists() and not out.is_dir():
         raise InvalidParameterError(f"`out`: {str(out)!r} exists and is not a folder")
     if out.is_dir() and any(out.iterdir()) and not overwrite:
@@ -537,7 +538,7 @@ def simulate(
                 log=log,
             )
 
-    _prepare_folder(folder, overwrite)
+    prepare_folder(folder, overwrite)
     try:
         run()
     except NeedlersError as error:

@@ -19,7 +19,7 @@ from needlers.convergence.cases import CASES, CaseSet, Quantity, run_case
 from needlers.convergence.extrapolation import Extrapolation, extrapolate
 from needlers.convergence.levels import Level, parse_levels, plan_levels, refined_scene
 from needlers.convergence.report import TOLERANCE, LevelResult, frame, markdown_table, plot
-from needlers.errors import InvalidParameterError
+from needlers.runs import prepare_folder
 
 __all__ = [
     "CASES",
@@ -62,16 +62,6 @@ class ConvergenceSummary:
     wall_time_s: float
 
 
-def _prepare_folder(out: Path, overwrite: bool) -> None:
-    if out.exists() and not out.is_dir():
-        raise InvalidParameterError(f"`out`: {str(out)!r} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise InvalidParameterError(
-            f"`out`: {str(out)!r} is not empty; choose another folder or pass overwrite (CLI: --overwrite)"
-        )
-    out.mkdir(parents=True, exist_ok=True)
-
-
 def run_convergence(
     out: str | Path,
     *,
@@ -97,7 +87,7 @@ def run_convergence(
     factors = parse_levels(levels)
     planned = plan_levels(scene_toml, factors)
     folder = Path(out)
-    _prepare_folder(folder, overwrite)
+    prepare_folder(folder, overwrite)
     cases = (CaseSet.quick() if quick else CaseSet()).resolved(planned[0].scene_toml)
     quantities = cases.quantities()
     results: list[LevelResult] = []
