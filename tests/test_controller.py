@@ -21,27 +21,27 @@ def test_straight_insertion_to_110_mm_is_followed_within_100_um(end_mm: tuple[fl
     metrics = trajectory_metrics(log)
     rmse_um = float(metrics["tip_rmse_um"][0])
     assert rmse_um <= 100.0, f"tip RMSE {rmse_um:.1f} um"
-    limit_mm = 0.02 * 0.01 * 1e3
+    limit_mm = Simulator().step_limit_m * 1e3
     commands = log.select("command_x_mm", "command_y_mm", "command_z_mm").to_numpy()
     assert np.abs(commands).max() <= limit_mm + 1e-9
 
 
-def test_curved_insertion_on_the_steerable_scene_is_followed_within_1_mm() -> None:
-    scene = read_scene_file("steerable")
+def test_curved_insertion_on_the_default_scene_is_followed_within_1_mm() -> None:
     path = curved(end_m=(0.0, 0.0, 0.11), amplitude_m=0.01, axis="x")
-    log = run_insertion(path, scene_toml=scene)  # a divergence would raise
-    assert log.height == steps_for(path, Simulator(scene))
+    log = run_insertion(path)  # a divergence would raise
+    assert log.height == steps_for(path, Simulator())
     rmse_um = float(trajectory_metrics(log)["tip_rmse_um"][0])
     assert rmse_um <= 1000.0, f"tip RMSE {rmse_um:.0f} um"
 
 
-def test_curved_insertion_runs_without_divergence_and_bends_toward_the_curve() -> None:
-    # In the default foam the 1 mm on 10 mm sines is out of reach (docs/controller.md); what must hold is
+def test_curved_insertion_on_the_thin_needle_runs_without_divergence_and_bends_toward_the_curve() -> None:
+    # With the thin needle the 1 mm on 10 mm sines are out of reach (docs/controller.md); what must hold is
     # that the run completes and steers: staying on the chord would leave A / sqrt(2) = 7.07 mm RMS.
+    scene = read_scene_file("thin-needle")
     amplitude_m = 0.01
     path = curved(end_m=(0.0, 0.0, 0.11), amplitude_m=amplitude_m, axis="x")
-    log = run_insertion(path)  # a divergence would raise
-    assert log.height == steps_for(path, Simulator())
+    log = run_insertion(path, scene_toml=scene)  # a divergence would raise
+    assert log.height == steps_for(path, Simulator(scene))
     rmse_um = float(trajectory_metrics(log)["tip_rmse_um"][0])
     assert rmse_um < 0.8 * amplitude_m / np.sqrt(2.0) * 1e6, f"tip RMSE {rmse_um:.0f} um"
     tip_x_mm = log["tip_x_mm"].to_numpy()
@@ -64,7 +64,7 @@ def test_base_axis_passes_through_the_rcm_every_step() -> None:
     assert worst < 1e-6
 
 
-@pytest.mark.parametrize("value", [[0.0, 0.0, 1e-3], [np.nan, 0.0, 0.0]])
+@pytest.mark.parametrize("value", [[0.0, 0.0, 2e-3], [np.nan, 0.0, 0.0]])
 def test_commands_beyond_the_speed_limit_or_not_finite_are_refused(value: list[float]) -> None:
     sim = Simulator("[tissue]\ncells = [4, 4, 6]\n")
     with pytest.raises(InvalidParameterError, match="displacement"):

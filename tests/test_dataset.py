@@ -249,7 +249,7 @@ def test_rows_with_a_wrong_schema_are_a_recorded_failure(tmp_path: Path) -> None
     [
         ({"seed": 1}, "seed"),
         ({"noise_m": 0.0001}, "noise_m"),
-        ({"scene_toml": DEFAULT_SCENE.replace("young_pa = 30000.0", "young_pa = 40000.0")}, "scene"),
+        ({"scene_toml": DEFAULT_SCENE.replace("young_pa = 10000.0", "young_pa = 40000.0")}, "scene"),
         ({"trajectories": small_set()[:3]}, "trajectories"),
     ],
 )

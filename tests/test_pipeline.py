@@ -28,16 +28,18 @@ def test_a_trained_elm_steers_a_closed_loop_insertion(tmp_path: Path) -> None:
     rows = read_dataset(tmp_path / "tiny-dataset")
     assert set(rows["trajectory_id"]) == {0, 1} and set(rows["command_status"]) != {"elm"}
     model = ELMRegressor.load(model_path)
-    assert model.metadata["test_rmse"]["overall_mm"] < 0.2  # commands are at most 0.2 mm per axis
+    limit_mm = Simulator(SMALL_SCENE).step_limit_m * 1e3
+    # Commands span +/- the speed limit per axis; the fit explains them to a fraction of that.
+    assert model.metadata["test_rmse"]["overall_mm"] < 0.5 * limit_mm
 
     trajectory = straight((0.001, 0.0005, 0.010))
     log = run_insertion(trajectory, scene_toml=SMALL_SCENE, controller=ElmController(model))
     assert log.height == steps_for(trajectory, Simulator(SMALL_SCENE))
     assert set(log["command_status"]) == {"elm"}
     assert log["punctured"][-1]
-    # The commands respect the robot speed limit (0.2 mm per step and axis) ...
+    # The commands respect the robot speed limit per step and axis ...
     commands = log.select("command_x_mm", "command_y_mm", "command_z_mm").to_numpy()
-    assert np.abs(commands).max() <= 0.2 + 1e-9
+    assert np.abs(commands).max() <= limit_mm + 1e-9
     # ... and the learnt controller drives the tip down to the end point's depth, close to the path.
     assert log["tip_z_mm"][-1] > 8.0
     assert trajectory_metrics(log)["tip_rmse_um"][0] < 1000.0

@@ -36,7 +36,9 @@ def test_scene_hash_ignores_layout_but_not_values() -> None:
     assert scene_sha256("# a comment\n" + text) == scene_sha256(text)
     assert scene_sha256(resolved(OTHER_SCENE)) != scene_sha256(text)
     assert scene_name(resolved(None)) == "default"
-    assert scene_name(resolved(builtin_scene_text("steerable"))) == "steerable"
+    assert scene_name(resolved(builtin_scene_text("thin-needle"))) == "thin-needle"
+    # `steerable` is the default scene under its former name: the same content, so the same scene.
+    assert scene_name(resolved(builtin_scene_text("steerable"))) == "default"
     assert scene_name(text) is None
 
 

@@ -17,12 +17,21 @@ from needlers.simulation import Simulator, read_scene_file
 runner = CliRunner()
 
 
-def test_the_steerable_scene_resolves_by_name_over_the_defaults() -> None:
-    assert "steerable" in BUILTIN_SCENES
-    resolved = tomllib.loads(Simulator(read_scene_file("steerable")).scene_toml)
+def test_the_default_scene_is_the_papers_regime_and_steerable_names_it() -> None:
+    resolved = tomllib.loads(Simulator().scene_toml)
     assert resolved["needle"]["radius_m"] == pytest.approx(0.001)
     assert resolved["tissue"]["young_pa"] == pytest.approx(10_000.0)
     assert resolved["controller"]["lookahead_weight"] == 0.0
+    assert "steerable" in BUILTIN_SCENES
+    assert Simulator(read_scene_file("steerable")).scene_toml == Simulator().scene_toml
+
+
+def test_the_thin_needle_scene_resolves_by_name_over_the_defaults() -> None:
+    resolved = tomllib.loads(Simulator(read_scene_file("thin-needle")).scene_toml)
+    assert resolved["needle"]["radius_m"] == pytest.approx(0.0005)
+    assert resolved["tissue"]["young_pa"] == pytest.approx(30_000.0)
+    assert resolved["tissue"]["cells"] == [8, 8, 12]
+    assert resolved["controller"]["lookahead_weight"] == pytest.approx(30.0)
     # Keys the file leaves alone keep the default scene's values.
     assert resolved["interaction"]["puncture_force_n"] == pytest.approx(0.3)
 
@@ -37,7 +46,7 @@ def test_a_file_of_the_same_name_wins_over_the_packaged_scene(
 
 def test_an_unknown_scene_names_the_file_and_the_packaged_scenes() -> None:
     assert builtin_scene_text("no-such-scene") is None
-    with pytest.raises(ConfigError, match=r"no-such-scene.*packaged scenes: steerable"):
+    with pytest.raises(ConfigError, match=r"no-such-scene.*packaged scenes: thin-needle, steerable"):
         read_scene_file("no-such-scene")
 
 

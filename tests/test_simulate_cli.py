@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 import pytest
+import tomllib
 from typer.testing import CliRunner
 
 from needlers.cli import app
@@ -46,8 +47,9 @@ def test_closed_loop_inverse_run_writes_its_folder_and_prints_the_summary(tmp_pa
     logged = ("contact_force_n", "coupling_points", "total_ms", "max_bilateral_residual_m", "interface_gap_m")
     for column in logged:
         assert column in log.columns
-    # The interface's stretch is a fraction of the needle's radius (0.5 mm), never negative.
-    assert 0.0 <= log["interface_gap_m"].max() < 0.5e-3
+    # The interface's stretch is a fraction of the needle's radius, never negative.
+    radius_m = tomllib.loads(Simulator(SMALL_SCENE).scene_toml)["needle"]["radius_m"]
+    assert 0.0 <= log["interface_gap_m"].max() < radius_m
     assert set(log["command_status"].unique()) <= {"solved", "fallback_scaled", "fallback_hold"}
 
     summary = json.loads((out / "summary.json").read_text())
@@ -123,7 +125,8 @@ def test_snapshots_are_vtu_files_with_the_mesh_and_needle_counts(tmp_path: Path)
     )
     assert result.exit_code == 0, result.output
     sim = Simulator(SMALL_SCENE)
-    nodes, tets, needle_nodes = sim.tissue_positions().shape[0], sim.tissue_tets().shape[0], 37
+    nodes, tets = sim.tissue_positions().shape[0], sim.tissue_tets().shape[0]
+    needle_nodes = tomllib.loads(sim.scene_toml)["needle"]["elements"] + 1
     steps = pl.read_parquet(out / "log.parquet").height
     expected = sorted({*range(20, steps + 1, 20), steps})
     tissue_files = sorted((out / "snapshots").glob("tissue_*.vtu"))

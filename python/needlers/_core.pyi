@@ -11,6 +11,7 @@ _Q = tuple[float, float, float, float] | list[float]
 
 VERSION: str
 
+def packaged_scenes() -> list[tuple[str, str]]: ...
 def box_mesh(size_m: tuple[float, float, float], cells: tuple[int, int, int]) -> tuple[_F, _I]: ...
 def graded_box_mesh(
     size_m: tuple[float, float, float],

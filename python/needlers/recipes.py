@@ -7,7 +7,7 @@
   ``(hidden, ridge)`` pair of the grid, fitted on the others; the pair with the lowest validation command
   RMSE is refitted on all non-test rows. Inputs are clipped to the training range at inference. The grid is
   small: hidden {100, 200, 400, 800} x ridge {1e-3, 1e-2, 1e-1}, around what held-out trajectories preferred
-  on the ``steerable`` scene (25 neurons are too few to represent the teacher's depth-dependent gain).
+  on the default scene (25 neurons are too few to represent the teacher's depth-dependent gain).
 
 Rows are never split inside a trajectory for validation: consecutive rows of one insertion are nearly
 equal, so a row split would validate on the training data and always pick the largest model.

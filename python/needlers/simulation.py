@@ -89,7 +89,7 @@ class StepReport:
 
 
 def read_scene_file(path: str | Path) -> str:
-    """Text of a scene TOML file, or of a packaged scene by name (``"steerable"``) when no such file exists.
+    """Text of a scene TOML file, or of a packaged scene by name (``"thin-needle"``) when no such file exists.
 
     A missing or unreadable file is a :class:`ConfigError` naming it and the packaged scenes.
     """

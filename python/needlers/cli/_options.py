@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-SCENE_HELP = "Scene TOML merged over the built-in default scene, or a packaged scene's name (steerable)."
+SCENE_HELP = (
+    "Scene TOML merged over the built-in default scene, or a packaged scene's name (thin-needle, steerable)."
+)
 ALLOW_SCENE_MISMATCH_HELP = (
     "Use an ELM trained on another scene than this run's (a warning instead of an error)."
 )

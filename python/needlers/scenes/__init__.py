@@ -1,18 +1,20 @@
-"""Scene files shipped with the package, usable by name wherever a scene file is accepted.
+"""Scenes shipped with the package, usable by name wherever a scene file is accepted.
 
-``steerable``: a stiffer needle in a softer foam, in which the base steers the tip along curved
-trajectories (docs/controller.md, "A scene that steers").
+They live in the core crate (``needlers-core/src/scene/packaged``), as keys over the built-in default scene:
+
+- ``thin-needle``: a 0.5 mm needle in a 30 kPa foam, in which the base barely steers the tip beyond 80 mm
+  of depth (the default scene before the paper's regime replaced it);
+- ``steerable``: the default scene under its former name (no key changes it).
 """
 
 from __future__ import annotations
 
-from importlib import resources
+from needlers import _core
 
-BUILTIN_SCENES: tuple[str, ...] = ("steerable",)
+PACKAGED: dict[str, str] = dict(_core.packaged_scenes())
+BUILTIN_SCENES: tuple[str, ...] = tuple(PACKAGED)
 
 
 def builtin_scene_text(name: str) -> str | None:
     """TOML text of the packaged scene ``name``, or ``None`` if there is no such scene."""
-    if name not in BUILTIN_SCENES:
-        return None
-    return resources.files(__package__).joinpath(f"{name}.toml").read_text(encoding="utf-8")
+    return PACKAGED.get(name)

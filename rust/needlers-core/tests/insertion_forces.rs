@@ -11,7 +11,7 @@ use needlers_core::scene::SceneConfig;
 /// steps so the damped system settles. Returns the scene, the last report and the tip's
 /// displacement (m) over the pivot.
 fn pivot(cells: [usize; 3], depth_m: f64, lateral_m: f64) -> (Insertion, StepReport, Vector3<f64>) {
-    let mut config = SceneConfig::default_scene().unwrap();
+    let mut config = SceneConfig::packaged("thin-needle").unwrap();
     config.tissue.cells = cells;
     let mut sim = Insertion::new(config.clone()).unwrap();
     let step = config.controller.insertion_speed_m_s * sim.dt_s();

@@ -8,7 +8,7 @@ use needlers_core::insertion::{Insertion, StepReport};
 use needlers_core::scene::SceneConfig;
 
 fn scene(cells: [usize; 3], rayleigh_stiffness_s: f64) -> Insertion {
-    let mut config = SceneConfig::default_scene().unwrap();
+    let mut config = SceneConfig::packaged("thin-needle").unwrap();
     config.tissue.cells = cells;
     config.tissue.rayleigh_stiffness = rayleigh_stiffness_s;
     Insertion::new(config).unwrap()
@@ -82,7 +82,7 @@ fn the_one_step_tip_sensitivity_converges_with_the_mesh() {
     let jacobian = |cells: [usize; 3]| {
         let mut sim = scene(
             cells,
-            SceneConfig::default_scene()
+            SceneConfig::packaged("thin-needle")
                 .unwrap()
                 .tissue
                 .rayleigh_stiffness,

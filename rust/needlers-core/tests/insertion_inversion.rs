@@ -1,4 +1,4 @@
-//! An insertion that inverts foam elements: the steerable scene with the base swung sideways
+//! An insertion that inverts foam elements: the default scene with the base swung sideways
 //! once the needle is deep. Elements next to the tip invert; the run goes on, reports them, and
 //! the foam stays bounded.
 
@@ -6,14 +6,12 @@ use nalgebra::Vector3;
 use needlers_core::insertion::Insertion;
 use needlers_core::scene::SceneConfig;
 
-const STEERABLE_TOML: &str = include_str!("../../../python/needlers/scenes/steerable.toml");
-
 /// Largest foam node displacement (m) accepted over the run: half the block's half-width.
 const LARGEST_DISPLACEMENT_M: f64 = 0.05;
 
 #[test]
 fn a_sideways_swing_of_a_deep_needle_inverts_elements_and_completes() {
-    let config = SceneConfig::from_toml_with_defaults(STEERABLE_TOML).unwrap();
+    let config = SceneConfig::default_scene().unwrap();
     let mut sim = Insertion::new(config).unwrap();
     // 120 mm in at half the speed limit (0.5 mm per step), then 40 mm along +x over forty
     // steps (the needle pivots about the entry point, so the tip swings about 40 mm the other

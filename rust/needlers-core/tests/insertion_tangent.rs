@@ -36,12 +36,11 @@ fn corner_insertion(config: SceneConfig) -> Vec<(Vector3<f64>, bool)> {
 
 #[test]
 fn lagged_tangent_follows_the_exact_solver_within_10_um() {
-    let lagged_config = SceneConfig::default_scene().unwrap();
+    let lagged_config = SceneConfig::packaged("thin-needle").unwrap();
     let tolerance = lagged_config.simulation.tangent_max_rotation_rad;
-    assert!(tolerance > 0.0, "the default scene lags its tangent");
-    let exact_config =
-        SceneConfig::from_toml_with_defaults("[simulation]\ntangent_max_rotation_rad = 0.0\n")
-            .unwrap();
+    assert!(tolerance > 0.0, "the scene lags its tangent");
+    let mut exact_config = lagged_config.clone();
+    exact_config.simulation.tangent_max_rotation_rad = 0.0;
     let exact = corner_insertion(exact_config);
     let lagged = corner_insertion(lagged_config);
     assert!(exact.iter().all(|(_, refactorized)| *refactorized));

@@ -1,6 +1,8 @@
 //! Scene configuration: defaults, overrides, rejection of bad files, and writing back.
 
-use needlers_core::scene::{ConfigError, FoamFace, SceneConfig, DEFAULT_SCENE_TOML};
+use needlers_core::scene::{
+    packaged_scene_toml, ConfigError, FoamFace, SceneConfig, DEFAULT_SCENE_TOML, PACKAGED_SCENES,
+};
 use needlers_core::NeedlersError;
 
 fn default() -> SceneConfig {
@@ -11,15 +13,16 @@ fn default() -> SceneConfig {
 fn default_scene_parses_validates_and_matches_the_brief() {
     let c = default();
     assert_eq!(c.tissue.size_m, [0.1, 0.1, 0.14]);
-    assert_eq!(c.tissue.cells, [8, 8, 12]);
+    assert_eq!(c.tissue.cells, [10, 10, 14]);
     assert!((1000..=2000).contains(&c.tissue.node_count()));
-    assert_eq!(c.tissue.young_pa, 30_000.0);
+    assert_eq!(c.tissue.young_pa, 10_000.0);
     assert_eq!(
         c.tissue.fixed_faces,
         vec![FoamFace::Bottom, FoamFace::Sides]
     );
     assert_eq!(c.needle.young_pa, 2e11);
-    assert_eq!(c.needle.elements, 36);
+    assert_eq!(c.needle.elements, 28);
+    assert_eq!(c.needle.radius_m, 0.001);
     assert_eq!(c.interaction.puncture_force_n, 0.3);
     assert_eq!(c.simulation.dt_s, 0.01);
     assert_eq!(c.simulation.gravity_m_s2, [0.0; 3]);
@@ -46,8 +49,8 @@ fn one_override_keeps_every_other_value() {
     assert_eq!(c.needle.elements, 20);
     assert_eq!(c.tissue.cells, [4, 4, 6]);
     assert_eq!(c.tissue.fixed_faces, vec![FoamFace::Bottom]);
-    assert_eq!(c.tissue.poisson, 0.45);
-    assert_eq!(c.needle.radius_m, 0.0005);
+    assert_eq!(c.tissue.poisson, 0.3);
+    assert_eq!(c.needle.radius_m, 0.001);
     // An empty user file is the default scene.
     assert_eq!(SceneConfig::from_toml_with_defaults("").unwrap(), default());
 }
@@ -88,7 +91,7 @@ fn out_of_range_values_are_rejected_with_key_and_value() {
             "[tissue]\nfixed_faces = [\"bottom\", \"bottom\"]",
             "tissue.fixed_faces[1]",
         ),
-        ("[needle]\ninner_radius_m = 0.0005", "needle.inner_radius_m"),
+        ("[needle]\ninner_radius_m = 0.001", "needle.inner_radius_m"),
         ("[needle]\npoisson = -1.0", "needle.poisson"),
         ("[needle]\nelements = 0", "needle.elements"),
         (
@@ -236,15 +239,15 @@ fn grading_is_off_by_default_and_the_default_mesh_is_unchanged() {
     assert!(!c.tissue.grading.enabled);
     assert_eq!(c.tissue.grading.grading(), None);
     let mesh = c.tissue.mesh().unwrap();
-    let uniform = needlers_core::mesh::box_mesh([0.1, 0.1, 0.14], [8, 8, 12]).unwrap();
+    let uniform = needlers_core::mesh::box_mesh([0.1, 0.1, 0.14], [10, 10, 14]).unwrap();
     assert_eq!(mesh.nodes(), uniform.nodes());
     assert_eq!(mesh.tets(), uniform.tets());
-    assert_eq!(c.tissue.node_count(), 1053);
+    assert_eq!(c.tissue.node_count(), 1815);
     // Disabled values are not checked: they may be kept for another box.
     let user = "[tissue.grading]\ngrowth_ratio = 7.0\nfine_depth_m = 0.5\n";
     let c = SceneConfig::from_toml_with_defaults(user).unwrap();
     assert_eq!(c.tissue.grading.growth_ratio, 7.0);
-    assert_eq!(c.tissue.node_count(), 1053);
+    assert_eq!(c.tissue.node_count(), 1815);
 }
 
 #[test]
@@ -323,4 +326,25 @@ fn bad_gradings_are_rejected_by_full_key() {
         matches!(&e, Err(ConfigError::OutOfRange { key, .. }) if key == "tissue.cells"),
         "{e:?}"
     );
+}
+
+#[test]
+fn packaged_scenes_resolve_by_name_and_an_unknown_name_is_refused() {
+    for (name, _) in PACKAGED_SCENES {
+        SceneConfig::packaged(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    assert_eq!(SceneConfig::packaged("steerable").unwrap(), default());
+    let thin = SceneConfig::packaged("thin-needle").unwrap();
+    assert_eq!(
+        (
+            thin.needle.radius_m,
+            thin.tissue.young_pa,
+            thin.tissue.cells
+        ),
+        (0.0005, 30_000.0, [8, 8, 12])
+    );
+    assert!(packaged_scene_toml("thin-needle").is_some());
+    let e = SceneConfig::packaged("thick-needle").unwrap_err();
+    assert!(matches!(&e, ConfigError::UnknownScene { name, .. } if name == "thick-needle"));
+    assert!(e.to_string().contains("thin-needle, steerable"), "{e}");
 }

@@ -4,6 +4,7 @@
 mod arrays;
 mod errors;
 mod needle;
+mod scenes;
 mod simulation;
 mod tissue;
 
@@ -16,6 +17,9 @@ mod _core {
 
     #[pymodule_export]
     use super::needle::{quaternion_from_matrix, quaternion_from_wxyz, rcm_orientation, PyNeedle};
+
+    #[pymodule_export]
+    use super::scenes::packaged_scenes;
 
     #[pymodule_export]
     use super::simulation::PySimulator;

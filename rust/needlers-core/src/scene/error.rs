@@ -56,6 +56,14 @@ pub enum ConfigError {
         /// The operating system's message.
         message: String,
     },
+    /// A packaged scene name that the crate does not ship.
+    #[error("no packaged scene named `{name}` (packaged scenes: {expected})")]
+    UnknownScene {
+        /// The name asked for.
+        name: String,
+        /// The packaged scenes' names.
+        expected: String,
+    },
     /// The configuration could not be written as TOML.
     #[error("cannot write the configuration as TOML: {0}")]
     Serialize(String),

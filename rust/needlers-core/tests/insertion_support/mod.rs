@@ -4,14 +4,26 @@
 
 use nalgebra::Vector3;
 use needlers_core::insertion::{Insertion, StepReport};
-use needlers_core::scene::SceneConfig;
+use needlers_core::scene::{packaged_scene_toml, SceneConfig};
 
-/// The default scene on a coarse 6 x 6 x 8 foam grid (even counts keep the mesh symmetric about
-/// the insertion axis) with an 18-element needle, plus `extra` TOML overrides.
+/// The packaged `thin-needle` scene (whose physics these tests' bounds were set on) on a coarse
+/// 6 x 6 x 8 foam grid (even counts keep the mesh symmetric about the insertion axis) with an
+/// 18-element needle, plus `extra` TOML overrides.
 pub fn small_config(extra: &str) -> SceneConfig {
-    let mut doc: toml::Table = "[tissue]\ncells = [6, 6, 8]\n[needle]\nelements = 18\n"
+    let mut doc: toml::Table = packaged_scene_toml("thin-needle")
+        .expect("packaged scene")
         .parse()
         .unwrap();
+    merge(
+        &mut doc,
+        "[tissue]\ncells = [6, 6, 8]\n[needle]\nelements = 18\n",
+    );
+    merge(&mut doc, extra);
+    SceneConfig::from_toml_with_defaults(&toml::to_string(&doc).unwrap()).expect("valid test scene")
+}
+
+/// Sets every key of the TOML document `extra` in `doc`, section by section.
+fn merge(doc: &mut toml::Table, extra: &str) {
     let extra: toml::Table = extra.parse().expect("valid TOML override");
     for (section, values) in extra {
         let target = doc
@@ -21,7 +33,6 @@ pub fn small_config(extra: &str) -> SceneConfig {
             t.extend(v);
         }
     }
-    SceneConfig::from_toml_with_defaults(&toml::to_string(&doc).unwrap()).expect("valid test scene")
 }
 
 pub fn small_scene(extra: &str) -> Insertion {
