@@ -45,7 +45,7 @@ def test_a_trained_elm_steers_a_closed_loop_insertion(tmp_path: Path) -> None:
     assert trajectory_metrics(log)["tip_rmse_um"][0] < 1000.0
 
 
-def test_reproduce_quick_runs_the_three_stages_and_resumes(
+def test_reproduce_quick_runs_the_four_stages_and_resumes(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
@@ -53,15 +53,25 @@ def test_reproduce_quick_runs_the_three_stages_and_resumes(
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     assert (tmp_path / "datasets" / "straight-quick" / "_manifest.json").is_file()
-    assert ELMRegressor.paths(tmp_path / "results" / "model")[0].is_file()
-    metrics = pl.read_parquet(tmp_path / "results" / "results.parquet")
+    results = tmp_path / "results"
+    default_model = ELMRegressor.load(results / "model")
+    paper_model = ELMRegressor.load(results / "model-paper")
+    assert default_model.metadata["extra"]["recipe"]["preset"]["name"] == "steer"
+    assert default_model.metadata["extra"]["recipe"]["dagger"]["rounds"] == 1
+    assert (paper_model.hidden, paper_model.activation) == (25, "sigmoid")
+    metrics = pl.read_parquet(results / "results.parquet")
     assert metrics.height == 2 * (6 + 4)  # both controllers on 3 x 2 straight and 4 curved trajectories
-    assert "(trained)" in result.output and "20 simulated" in result.output
+    assert pl.read_parquet(results / "paper" / "results.parquet").height == 6 + 4  # the paper's ELM alone
+    assert result.output.count("(trained)") == 2 and "20 simulated" in result.output
+    table = (results / "reproduction.md").read_text()
+    for row in ("paper: ELM (published)", "inverse FE controller", "ELM, paper configuration", "default recipe"):
+        assert row in table, row
+    assert "6/6" in table and "Wall time of this reproduction" in table
 
     manifest = (tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text()
     again = runner.invoke(app, args)
     assert again.exit_code == 0, again.output
-    assert "(kept)" in again.output and "0 runs simulated, 20 reused" in again.output
+    assert again.output.count("(kept)") == 2 and "0 runs simulated, 20 reused" in again.output
     assert (
         json.loads(manifest)["shards"]
         == json.loads((tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text())["shards"]

@@ -57,10 +57,12 @@ __all__ = [
     "PAPER",
     "SETS",
     "EvaluationSummary",
+    "check_controllers",
     "command_time_stats",
     "curved_counts",
     "evaluate",
     "evaluation_sets",
+    "model_description",
     "predict_times_s",
 ]
 
@@ -135,6 +137,17 @@ def evaluation_sets(
     )
     sets = {"straight": straight, "curved": curves}
     return {name: items[:limit] if limit is not None else items for name, items in sets.items()}
+
+
+def check_controllers(controllers: Sequence[str]) -> tuple[str, ...]:
+    """``controllers`` in :data:`CONTROLLERS` order; empty, unknown or repeated names are refused."""
+    names = tuple(controllers)
+    unknown = [c for c in names if c not in CONTROLLERS]
+    if not names or unknown or len(set(names)) != len(names):
+        raise InvalidParameterError(
+            f"`controllers` must be distinct names among {list(CONTROLLERS)}, got {list(names)!r}"
+        )
+    return tuple(c for c in CONTROLLERS if c in names)
 
 
 def _run_name(controller: str, set_name: str, trajectory_id: int) -> str:
@@ -321,7 +334,7 @@ def _pm(mean: Any, std: Any, digits: int = 0) -> str:
     return f"{mean:.{digits}f} ± {spread}"
 
 
-def _model_description(model: ELMRegressor) -> str:
+def model_description(model: ELMRegressor) -> str:
     """Size, ridge, clipping and, when the model records them, its recipe and DAgger rounds."""
     parts = [f"{model.hidden} {model.activation} neurons, ridge {model.ridge:g}"]
     if model.clip_inputs:
@@ -352,21 +365,23 @@ def _markdown(
         "# Evaluation: inverse FE controller vs ELM",
         "",
         f"needlers {__version__}, {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}. "
-        f"Model `{model_path}` ({_model_description(model)}). "
+        f"Model `{model_path}` ({model_description(model)}). "
         f"Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
         f"(noise-free targets). Runs: {counts[0]} simulated, {counts[1]} reused, {counts[2]} failed.",
         "",
         "Tip RMSE: per trajectory, RMSE of the tip-to-target distance over the punctured steps against the "
         "clean target; final error: the distance at the last step. Values are mean ± std over the "
-        "trajectories of a set. The paper column is for reference (its own setup).",
+        "completed runs of a set; completed counts them against the set's trajectories (a run that "
+        "stops, listed under Failed runs, counts against its controller). The paper column is for "
+        "reference (its own setup).",
         "",
-        "| set | controller | trajectories | tip RMSE (um) | final error (um) | paper tip RMSE (um) |",
+        "| set | controller | completed | tip RMSE (um) | final error (um) | paper tip RMSE (um) |",
         "|---|---|---:|---:|---:|---:|",
     ]
     for row in summary.iter_rows(named=True):
         paper = PAPER.get(f"{row['set']}/{row['controller']}")
         lines.append(
-            f"| {row['set']} | {row['controller']} | {row['trajectories']} | "
+            f"| {row['set']} | {row['controller']} | {row['trajectories']}/{len(sets[row['set']])} | "
             f"{_pm(row['tip_rmse_mean_um'], row['tip_rmse_std_um'])} | "
             f"{_pm(row['final_error_mean_um'], row['final_error_std_um'])} | "
             f"{_pm(*paper) if paper else ''} |"
@@ -409,9 +424,12 @@ def evaluate(
     on_run: Callable[[int, int], None] | None = None,
     scene_label: str | None = None,
     allow_scene_mismatch: bool = False,
+    controllers: Sequence[str] = CONTROLLERS,
 ) -> EvaluationSummary:
     """Run (or resume) the evaluation and write its results into ``out`` (see the module notes).
 
+    ``controllers`` is a non-empty subset of :data:`CONTROLLERS` (``("elm",)`` evaluates only the model, for
+    example a second model next to an evaluation that already ran the inverse controller).
     ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done). A model
     trained on another scene is refused (:class:`~needlers.errors.SceneMismatchError`, ``scene_label``
     naming the evaluation's scene) unless ``allow_scene_mismatch``, which downgrades it to a warning.
@@ -419,6 +437,7 @@ def evaluate(
     started = time.perf_counter()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+    chosen = check_controllers(controllers)
     model = ELMRegressor.load(model_path)
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
     npz_path, json_path = ELMRegressor.paths(model_path)
@@ -443,7 +462,7 @@ def evaluate(
         (controller, set_name, t, runs / _run_name(controller, set_name, t.trajectory_id))
         for set_name in SETS
         for t in sets[set_name]
-        for controller in CONTROLLERS
+        for controller in chosen
     ]
     tasks = [
         _Task(controller, set_name, t.to_dict(), scene_text, str(model_path), str(path))

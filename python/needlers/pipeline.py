@@ -1,10 +1,14 @@
-"""The whole study in three resumable stages: dataset, ELM, evaluation (``needlers reproduce``).
+"""The whole study in four resumable stages: dataset, two ELMs, two evaluations (``needlers reproduce``).
 
 1. Generate the straight training dataset (``needlers.dataset.generate``; intact shards are kept).
-2. Train the ELM (``needlers.training.train_elm``) and save it as ``<out>/model``; a saved model made
-   from the same dataset (same manifest checksum) is kept.
-3. Evaluate both controllers (``needlers.evaluate.evaluate``); valid stored runs are kept, runs made with
-   another scene or model are replaced.
+2. Train the default recipe (:data:`DEFAULT_RECIPE`: the ``steer`` preset and DAgger rounds) as
+   ``<out>/model`` and the paper's configuration (the ``paper`` preset: 25 sigmoid neurons, one fit) as
+   ``<out>/model-paper``; a saved model made from the same dataset (same manifest checksum) with the same
+   recipe is kept.
+3. Evaluate the inverse controller and the default recipe's ELM into ``<out>`` (``needlers.evaluate``;
+   valid stored runs are kept, runs made with another scene or model are replaced).
+4. Evaluate the paper configuration's ELM alone into ``<out>/paper``, then write ``<out>/reproduction.md``:
+   the paper's table with both ELMs (:mod:`needlers.comparison`).
 
 ``quick=True`` runs the same pipeline for smoke tests (:data:`QUICK_SCENE`): a coarse mesh, a 3 x 2 grid of
 20 mm deep trajectories within 3 mm of the axis and four curves of 0.4 mm amplitude (the default 10 mm over
@@ -19,20 +23,23 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from needlers.comparison import Entry, comparison_markdown
+from needlers.dagger import train_with_dagger
 from needlers.dataset.generate import GenerateSummary, generate
 from needlers.dataset.manifest import load_manifest
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.evaluate import EvaluationSummary, evaluate
+from needlers.recipes import PRESETS
 from needlers.simulation import Simulator
-from needlers.training import manifest_checksum, train_elm
+from needlers.training import load_training_data, manifest_checksum
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["QUICK_SCENE", "ReproduceSummary", "reproduce"]
+__all__ = ["DEFAULT_RECIPE", "QUICK_SCENE", "ReproduceSummary", "TrainedModel", "reproduce"]
 
 QUICK_SCENE = """\
 [tissue]
@@ -49,6 +56,33 @@ curve_amplitude_m = 0.0004
 DATASET = Path("datasets/straight")
 QUICK_DATASET = Path("datasets/straight-quick")
 MODEL_NAME = "model"
+PAPER_MODEL_NAME = "model-paper"
+PAPER_FOLDER = "paper"
+REPORT_NAME = "reproduction.md"
+
+
+@dataclass(frozen=True)
+class Training:
+    """A recipe run by ``reproduce``: a preset and its DAgger rounds (rollouts per round; None: all)."""
+
+    preset: str
+    dagger_rounds: int = 0
+    dagger_trajectories: int | None = None
+
+
+# The default recipe: hidden size and ridge chosen on held-out trajectories, then one round of data
+# aggregation on 30 of the training trajectories (docs/results.md has the ablation behind it).
+DEFAULT_RECIPE = Training("steer", dagger_rounds=1, dagger_trajectories=30)
+PAPER_RECIPE = Training("paper")
+
+
+@dataclass(frozen=True)
+class TrainedModel:
+    """Where a model is, whether this call trained it, and its test RMSE (mm) on the dataset's test split."""
+
+    path: Path
+    trained: bool
+    test_rmse_mm: float | None
 
 
 @dataclass(frozen=True)
@@ -56,20 +90,61 @@ class ReproduceSummary:
     """What each stage did."""
 
     dataset: GenerateSummary
-    model_path: Path
-    trained: bool
-    test_rmse_mm: float | None
+    model: TrainedModel
+    paper_model: TrainedModel
     evaluation: EvaluationSummary
+    paper_evaluation: EvaluationSummary
+    report: Path
     wall_time_s: float
 
 
-def _model_is_current(model_path: Path, checksum: str) -> bool:
+def _recipe_of(model: ELMRegressor) -> tuple[object, object]:
+    extra = model.metadata.get("extra")
+    recipe = extra.get("recipe") if isinstance(extra, dict) else None
+    if not isinstance(recipe, dict):
+        return None, None
+    preset, dagger = recipe.get("preset") or {}, recipe.get("dagger") or {}
+    return preset.get("name"), (dagger.get("rounds") or 0, len(dagger.get("trajectories") or []))
+
+
+def _model_is_current(model_path: Path, checksum: str, training: Training) -> bool:
     try:
         model = ELMRegressor.load(model_path)
     except InvalidParameterError:
         return False
     dataset = model.metadata.get("dataset")
-    return isinstance(dataset, dict) and dataset.get("manifest_sha256") == checksum
+    if not (isinstance(dataset, dict) and dataset.get("manifest_sha256") == checksum):
+        return False
+    name, dagger = _recipe_of(model)
+    if name != training.preset:
+        return False
+    return training.dagger_rounds == 0 or (isinstance(dagger, tuple) and dagger[0] == training.dagger_rounds)
+
+
+def _stored_test_rmse(model_path: Path) -> float | None:
+    stored = ELMRegressor.load(model_path).metadata.get("test_rmse") or {}
+    value = stored.get("overall_mm") if isinstance(stored, dict) else None
+    return float(value) if isinstance(value, (int, float)) else None
+
+
+def _train(
+    data_folder: Path, model_path: Path, training: Training, say: Callable[[str], None]
+) -> TrainedModel:
+    """Train ``training`` on the dataset (DAgger on the dataset's own scene), or keep a current model."""
+    checksum = manifest_checksum(load_manifest(data_folder))
+    if _model_is_current(model_path, checksum, training):
+        say(f"  keeping {model_path} (recipe {training.preset!r}, trained on this dataset)")
+        return TrainedModel(model_path, False, _stored_test_rmse(model_path))
+    rounds = f" with {training.dagger_rounds} DAgger round(s)" if training.dagger_rounds else ""
+    say(f"  training recipe {training.preset!r}{rounds} into {model_path}")
+    result = train_with_dagger(
+        load_training_data(data_folder),
+        PRESETS[training.preset],
+        rounds=training.dagger_rounds,
+        trajectories=training.dagger_trajectories,
+    )
+    result.save(model_path)
+    return TrainedModel(model_path, True, result.test_rmse.overall_mm)
 
 
 def reproduce(
@@ -84,9 +159,9 @@ def reproduce(
     on_run: Callable[[int, int], None] | None = None,
     progress: bool = True,
 ) -> ReproduceSummary:
-    """Run the three stages (see the module notes) and return what they did.
+    """Run the four stages (see the module notes) and return what they did.
 
-    ``scene_toml`` (keys over the default scene) is used by all three stages; it cannot be combined with
+    ``scene_toml`` (keys over the default scene) is used by every stage; it cannot be combined with
     ``quick``, which has its own coarse scene. ``dataset`` defaults to ``datasets/straight``
     (``datasets/straight-quick`` with ``quick``); a dataset folder made with another configuration is
     refused unless ``overwrite=True``, which regenerates it;
@@ -106,7 +181,7 @@ def reproduce(
     folder.mkdir(parents=True, exist_ok=True)
     data_folder = Path(dataset) if dataset is not None else (QUICK_DATASET if quick else DATASET)
 
-    say(f"stage 1/3: dataset {data_folder}")
+    say(f"stage 1/4: dataset {data_folder}")
     generated = generate(
         data_folder,
         noise_m=noise_m,
@@ -119,29 +194,47 @@ def reproduce(
         listed = "; ".join(f"trajectory {i}: {error}" for i, error in generated.failures)
         raise DatasetError(f"dataset generation failed for {len(generated.failures)} trajectories ({listed})")
 
-    model_path = folder / MODEL_NAME
-    checksum = manifest_checksum(load_manifest(data_folder))
-    trained = not _model_is_current(model_path, checksum)
-    if trained:
-        say(f"stage 2/3: training the ELM on {data_folder}")
-        result = train_elm(data_folder)
-        result.save(model_path)
-        test_rmse: float | None = result.test_rmse.overall_mm
-    else:
-        say(f"stage 2/3: keeping {model_path} (trained on this dataset)")
-        stored = ELMRegressor.load(model_path).metadata.get("test_rmse") or {}
-        value = stored.get("overall_mm") if isinstance(stored, dict) else None
-        test_rmse = float(value) if isinstance(value, (int, float)) else None
+    say("stage 2/4: training both ELMs")
+    trained = _train(data_folder, folder / MODEL_NAME, DEFAULT_RECIPE, say)
+    paper = _train(data_folder, folder / PAPER_MODEL_NAME, PAPER_RECIPE, say)
 
-    say(f"stage 3/3: evaluation into {folder}")
+    say(f"stage 3/4: evaluation of the inverse controller and the default recipe into {folder}")
     evaluation = evaluate(
-        model_path, scene_toml=scene, workers=workers, out=folder, overwrite=True, on_run=on_run
+        trained.path, scene_toml=scene, workers=workers, out=folder, overwrite=True, on_run=on_run
+    )
+    say(f"stage 4/4: evaluation of the paper configuration into {folder / PAPER_FOLDER}")
+    paper_evaluation = evaluate(
+        paper.path,
+        scene_toml=scene,
+        workers=workers,
+        out=folder / PAPER_FOLDER,
+        overwrite=True,
+        on_run=on_run,
+        controllers=("elm",),
+    )
+    wall_time_s = time.perf_counter() - started
+    default_label = f"ELM, default recipe ({DEFAULT_RECIPE.preset} + {DEFAULT_RECIPE.dagger_rounds} DAgger)"
+    paper_label = "ELM, paper configuration"
+    report = folder / REPORT_NAME
+    report.write_text(
+        comparison_markdown(
+            [
+                Entry("inverse FE controller", evaluation, "inverse"),
+                Entry(paper_label, paper_evaluation, "elm"),
+                Entry(default_label, evaluation, "elm"),
+            ],
+            {paper_label: ELMRegressor.load(paper.path), default_label: ELMRegressor.load(trained.path)},
+            wall_time_s=wall_time_s,
+            header=f"Dataset `{data_folder}`; evaluations in `{folder}` and `{folder / PAPER_FOLDER}`.",
+        ),
+        encoding="utf-8",
     )
     return ReproduceSummary(
         dataset=generated,
-        model_path=model_path,
-        trained=trained,
-        test_rmse_mm=test_rmse,
+        model=trained,
+        paper_model=paper,
         evaluation=evaluation,
-        wall_time_s=time.perf_counter() - started,
+        paper_evaluation=paper_evaluation,
+        report=report,
+        wall_time_s=wall_time_s,
     )

@@ -38,6 +38,7 @@ from needlers.dataset.schema import COLUMN_NAMES, INPUT_COLUMNS, OUTPUT_COLUMNS,
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError, NeedlersError
 from needlers.metrics import trajectory_metrics
+from needlers.models import pretrained_model_path
 from needlers.plots import plot_tip_path
 from needlers.provenance import check_model_scene
 from needlers.rollout import ElmController, run_insertion, steps_for
@@ -123,7 +124,8 @@ def load_controller(
     scene_label: str | None = None,
     allow_scene_mismatch: bool = False,
 ) -> Literal["inverse"] | ElmController:
-    """``"inverse"``, or an :class:`ElmController` for the ELM saved at ``model_path``.
+    """``"inverse"``, or an :class:`ElmController` for the ELM saved at ``model_path`` (``None``: the
+    package's pretrained model, :func:`needlers.models.pretrained_model_path`).
 
     With the resolved ``scene_text`` of the run, the model must have been trained on that scene
     (:func:`needlers.provenance.check_model_scene`; ``scene_label`` names it in messages).
@@ -137,7 +139,7 @@ def load_controller(
             )
         return "inverse"
     if model_path is None:
-        raise InvalidParameterError("the 'elm' controller needs `model` (the path of a saved ELM)")
+        model_path = pretrained_model_path()
     model = ELMRegressor.load(model_path)
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
     if scene_text is not None:
@@ -487,6 +489,8 @@ def simulate(
     log = RunLog(closed_loop=open_loop is None)
     if open_loop is None:
         chosen = trajectory_from_mm(trajectory, end_mm, amplitude_mm=amplitude_mm, axis=axis)
+        if controller == "elm" and model_path is None:
+            model_path = pretrained_model_path()
         steering = load_controller(
             controller,
             model_path,

@@ -20,7 +20,8 @@ from rich.progress import (
 
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
-from needlers.evaluate import EvaluationSummary
+from needlers.errors import InvalidParameterError
+from needlers.evaluate import EvaluationSummary, check_controllers
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.simulation import read_scene_file
 
@@ -95,9 +96,17 @@ def evaluate(
     ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace runs made with another scene or model.")] = False,
     allow_scene_mismatch: Annotated[bool, typer.Option(help=ALLOW_SCENE_MISMATCH_HELP)] = False,
+    controllers: Annotated[
+        str, typer.Option(help="Controllers to run, comma-separated: inverse, elm or both.")
+    ] = "inverse,elm",
 ) -> None:
     """Simulate both controllers on every trajectory and write results.md, results.parquet and plots."""
     counts = parse_grid(straight_grid, "--straight-grid")
+    names = tuple(name.strip() for name in controllers.split(",") if name.strip())
+    try:
+        check_controllers(names)
+    except InvalidParameterError as error:
+        raise typer.BadParameter(str(error), param_hint="--controllers") from error
     console = Console()
     progress, on_run = progress_bar(console)
     with exit_on_error():
@@ -115,6 +124,7 @@ def evaluate(
                 on_run=on_run,
                 scene_label=None if scene is None else str(scene),
                 allow_scene_mismatch=allow_scene_mismatch,
+                controllers=names,
             )
     print_results(console, summary)
     if summary.failures:

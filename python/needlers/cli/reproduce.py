@@ -38,16 +38,17 @@ def reproduce(
         bool, typer.Option(help="Regenerate a dataset folder made with another configuration.")
     ] = False,
 ) -> None:
-    """Generate the training dataset, train the ELM and evaluate it against the inverse controller.
+    """Generate the training dataset, train the default recipe's ELM and the paper's configuration, evaluate
+    both against the inverse controller and write the paper's table (reproduction.md).
 
-    Each stage keeps what a previous call finished (dataset shards, the model, evaluation runs).
+    Each stage keeps what a previous call finished (dataset shards, the models, evaluation runs).
     """
     console = Console()
     progress, on_run = progress_bar(console)
 
     def on_stage(message: str) -> None:
         console.print(f"[bold]{message}[/bold]", highlight=False)
-        if message.startswith("stage 3/3"):  # after the dataset generation's own progress bar
+        if message.startswith("stage 3/4"):  # after the dataset generation's own progress bar
             progress.start()
 
     with exit_on_error(cleanup=progress.stop):
@@ -62,13 +63,16 @@ def reproduce(
             on_run=on_run,
         )
     progress.stop()
-    rmse = "n/a" if summary.test_rmse_mm is None else f"{summary.test_rmse_mm:.3f} mm"
-    console.print(
-        f"model {summary.model_path} ({'trained' if summary.trained else 'kept'}), test RMSE {rmse} "
-        f"(paper {PAPER_TEST_RMSE_MM} mm); total {summary.wall_time_s:.1f} s",
-        highlight=False,
-        soft_wrap=True,
-    )
+    for label, trained in (("default recipe", summary.model), ("paper configuration", summary.paper_model)):
+        rmse = "n/a" if trained.test_rmse_mm is None else f"{trained.test_rmse_mm:.3f} mm"
+        console.print(
+            f"{label}: model {trained.path} ({'trained' if trained.trained else 'kept'}), test RMSE {rmse} "
+            f"(paper {PAPER_TEST_RMSE_MM} mm)",
+            highlight=False,
+            soft_wrap=True,
+        )
     print_results(console, summary.evaluation)
-    if summary.evaluation.failures:
+    console.print(summary.report.read_text(encoding="utf-8"), highlight=False, markup=False, soft_wrap=True)
+    console.print(f"total {summary.wall_time_s:.1f} s; the table is in {summary.report}", highlight=False)
+    if summary.evaluation.failures or summary.paper_evaluation.failures:
         raise typer.Exit(code=1)

@@ -52,7 +52,11 @@ def _print_summary(console: Console, summary: RunSummary) -> None:
 def simulate(
     controller: Annotated[str, typer.Option(help="'inverse' (FE inverse controller) or 'elm'.")] = "inverse",
     model: Annotated[
-        Path | None, typer.Option(help="Saved ELM (<path>.npz + <path>.json) for --controller elm.")
+        Path | None,
+        typer.Option(
+            help="Saved ELM (<path>.npz + <path>.json) for --controller elm "
+            "(default: the package's pretrained model, trained on the default scene)."
+        ),
     ] = None,
     trajectory: Annotated[str, typer.Option(help="'straight' or 'curved' (sine overlay).")] = "straight",
     end_mm: Annotated[
