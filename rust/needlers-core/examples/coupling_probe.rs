@@ -6,7 +6,7 @@ use needlers_core::scene::SceneConfig;
 
 fn main() -> needlers_core::Result<()> {
     let mut config = match std::env::var("SCENE") {
-        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Ok(scene) => SceneConfig::from_name_or_path(&scene)?,
         Err(_) => SceneConfig::default_scene()?,
     };
     if let Ok(c) = std::env::var("CELLS") {

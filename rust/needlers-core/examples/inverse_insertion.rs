@@ -4,7 +4,7 @@
 //! Run: `cargo run --release -p needlers-core --example inverse_insertion -- [x_mm y_mm z_mm]`.
 //! `CURVE_MM=a` adds a sine overlay of amplitude `a` mm along x (the evaluation's curved
 //! trajectories), along y with `CURVE_AXIS=y`; `ALIGN=1` aligns the needle with the chord
-//! first; `SCENE=file.toml` overrides the default scene; `VERBOSE=1` adds the lateral
+//! first; `SCENE=file.toml` (or a packaged scene's name) overrides the default scene; `VERBOSE=1` adds the lateral
 //! sensitivities to the periodic lines. At the end it prints the largest foam node
 //! displacement and entry gap over the run, and the final tip error.
 
@@ -24,7 +24,7 @@ fn main() -> needlers_core::Result<()> {
         Vector3::new(0.0, 0.0, 0.11)
     };
     let config = match std::env::var("SCENE") {
-        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Ok(scene) => SceneConfig::from_name_or_path(&scene)?,
         Err(_) => SceneConfig::default_scene()?,
     };
     let speed = config.controller.insertion_speed_m_s;

@@ -3,7 +3,7 @@
 //! foam node displacement.
 //!
 //! Run: `cargo run --release -p needlers-core --example sideways_push -- [depth_mm side_mm
-//! side_steps hold_steps]` with `SCENE=file.toml` (default: the built-in scene).
+//! side_steps hold_steps]` with `SCENE=file.toml` or a packaged scene's name (default: the built-in scene).
 
 use nalgebra::Vector3;
 use needlers_core::insertion::Insertion;
@@ -18,7 +18,7 @@ fn main() -> needlers_core::Result<()> {
     let (depth_m, side_m) = (arg(0, 10.0) * 1e-3, arg(1, 8.0) * 1e-3);
     let (side_steps, hold_steps) = (arg(2, 10.0) as usize, arg(3, 20.0) as usize);
     let config = match std::env::var("SCENE") {
-        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Ok(scene) => SceneConfig::from_name_or_path(&scene)?,
         Err(_) => SceneConfig::default_scene()?,
     };
     let mut sim = Insertion::new(config)?;

@@ -4,7 +4,7 @@
 //! printing where the tip goes and where it points.
 //!
 //! Run: `cargo run --release -p needlers-core --example steering_authority` (`SCENE=file.toml`
-//! overrides the default scene).
+//! or a packaged scene's name overrides the default scene).
 
 use nalgebra::Vector3;
 use needlers_core::control::InverseController;
@@ -13,7 +13,7 @@ use needlers_core::scene::SceneConfig;
 
 fn main() -> needlers_core::Result<()> {
     let config = match std::env::var("SCENE") {
-        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Ok(scene) => SceneConfig::from_name_or_path(&scene)?,
         Err(_) => SceneConfig::default_scene()?,
     };
     let end: Vector3<f64> = Vector3::new(0.0, 0.0, 0.11);

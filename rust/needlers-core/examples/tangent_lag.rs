@@ -6,7 +6,7 @@
 //!
 //! Run: `cargo run --release -p needlers-core --example tangent_lag -- [x_mm y_mm z_mm]`. Environment:
 //! `TOL_RAD` (default: the scene's `simulation.tangent_max_rotation_rad`), `CURVE_MM` (sine overlay
-//! along x, default 0), `SCENE=file.toml` (keys over the default scene), `PRINT_FROM=k` (print every
+//! along x, default 0), `SCENE=file.toml` (keys over the default scene, or a packaged scene's name), `PRINT_FROM=k` (print every
 //! step for 20 steps from step k, then every 10th; default every 100th and the last 25).
 //! `PERTURB_M=d` is the control experiment: both runs refactorise every step and the second one's
 //! target is moved by `d` (m) along x, which shows how far the closed loop itself amplifies a small
@@ -37,7 +37,7 @@ fn main() -> needlers_core::Result<()> {
 
     let amplitude_m = 1e-3 * env_f64("CURVE_MM", 0.0);
     let scene = match std::env::var("SCENE") {
-        Ok(path) => SceneConfig::from_path_with_defaults(std::path::Path::new(&path))?,
+        Ok(scene) => SceneConfig::from_name_or_path(&scene)?,
         Err(_) => SceneConfig::default_scene()?,
     };
     let tol = env_f64("TOL_RAD", scene.simulation.tangent_max_rotation_rad);

@@ -34,4 +34,14 @@ impl SceneConfig {
         })?;
         Self::from_toml_with_defaults(text)
     }
+
+    /// The scene file `name_or_path` merged over the default scene or, when no such file exists and
+    /// it names a packaged scene, that scene (a file wins over a packaged scene of the same name).
+    pub fn from_name_or_path(name_or_path: &str) -> Result<Self, ConfigError> {
+        let path = std::path::Path::new(name_or_path);
+        if !path.exists() && packaged_scene_toml(name_or_path).is_some() {
+            return Self::packaged(name_or_path);
+        }
+        Self::from_path_with_defaults(path)
+    }
 }
