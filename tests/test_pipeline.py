@@ -64,7 +64,8 @@ def test_reproduce_quick_runs_the_four_stages_and_resumes(
     assert pl.read_parquet(results / "paper" / "results.parquet").height == 6 + 4  # the paper's ELM alone
     assert result.output.count("(trained)") == 2 and "20 simulated" in result.output
     table = (results / "reproduction.md").read_text()
-    for row in ("paper: ELM (published)", "inverse FE controller", "ELM, paper configuration", "default recipe"):
+    rows = ("paper: ELM (published)", "inverse FE controller", "ELM, paper configuration", "default recipe")
+    for row in rows:
         assert row in table, row
     assert "6/6" in table and "Wall time of this reproduction" in table
 

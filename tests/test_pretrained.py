@@ -39,7 +39,8 @@ def test_simulate_with_the_elm_and_no_model_uses_the_shipped_one(tmp_path: Path)
 
 
 def test_the_shipped_model_is_refused_on_another_scene_unless_allowed(tmp_path: Path) -> None:
-    args = ["simulate", "--controller", "elm", "--scene", str(write_scene(tmp_path)), "--end-mm", "1", "0", "8"]
+    scene = str(write_scene(tmp_path))
+    args = ["simulate", "--controller", "elm", "--scene", scene, "--end-mm", "1", "0", "8"]
     refused = runner.invoke(app, [*args, "--out", str(tmp_path / "refused")])
     assert refused.exit_code == 1 and "not on this run's scene" in refused.output, refused.output
     assert "Traceback" not in refused.output and not (tmp_path / "refused").exists()
