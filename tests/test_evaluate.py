@@ -67,7 +67,7 @@ def test_evaluate_writes_results_and_resumes(model_path: Path, tmp_path: Path) -
     assert metrics["final_error_um"].is_not_null().all()
 
     text = (out / "results.md").read_text()
-    for row in ("| straight | inverse | 1 |", "| straight | elm | 1 |", "| curved | inverse | 1 |"):
+    for row in ("| straight | inverse | 1/1 |", "| straight | elm | 1/1 |", "| curved | inverse | 1/1 |"):
         assert row in text
     for paper in ("70 ± 1", "91 ± 23", "818 ± 108", "213 ± 517", "2.69 ± 0.34", "0.91 ± 0.67", "0.164"):
         assert paper in text
