@@ -97,6 +97,23 @@ def test_a_round_aggregates_the_rollouts_and_refits(dataset: Path, tmp_path: Pat
     assert meta["extra"]["recipe"]["dagger"]["rounds"] == 2
 
 
+def test_exploration_curves_join_the_rollouts_and_workers_do_not_change_the_model(dataset: Path) -> None:
+    recipe = resolve_recipe("steer", hidden=20, ridge=0.01)
+    kwargs: dict[str, Any] = {"rounds": 1, "trajectories": 1, "curves": 2, "test_fraction": 0.25}
+    rounds: list[dagger.DaggerRound] = []
+    inline = dagger.train_with_dagger(dataset, recipe, workers=1, on_round=rounds.append, **kwargs)
+    parallel = dagger.train_with_dagger(dataset, recipe, workers=2, **kwargs)
+    assert rounds[0].rollouts == 3 and rounds[0].completed == 3
+    np.testing.assert_array_equal(inline.model.output_weights, parallel.model.output_weights)
+    record = inline.recipe["dagger"]
+    assert record["curves"] == 2 and record["curve_seeds"] == [dagger.curve_seed(0, 1)]
+    assert inline.train_rows == parallel.train_rows
+    with pytest.raises(InvalidParameterError, match="`curves` must be an integer >= 0, got -1"):
+        dagger.train_with_dagger(dataset, recipe, rounds=1, curves=-1)
+    with pytest.raises(InvalidParameterError, match="`workers` must be an integer >= 1, got 0"):
+        dagger.train_with_dagger(dataset, recipe, rounds=1, workers=0)
+
+
 def test_a_stopped_rollout_keeps_its_rows(
     dataset: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:

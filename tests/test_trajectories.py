@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 from needlers.errors import InvalidParameterError
-from needlers.trajectories import Trajectory, curved, curved_set, straight, training_grid
+from needlers.trajectories import (
+    EXPLORATION_ID_BASE,
+    Trajectory,
+    curved,
+    curved_set,
+    exploration_curves,
+    straight,
+    training_grid,
+)
 
 SPEED = 0.0116
 
@@ -159,3 +167,24 @@ def test_json_round_trip(trajectory: Trajectory) -> None:
 def test_bad_input_names_the_parameter_and_value(build: object, pattern: str) -> None:
     with pytest.raises(InvalidParameterError, match=pattern):
         build()  # type: ignore[operator]
+
+
+def test_exploration_curves_are_seeded_random_curves_around_the_training_lines() -> None:
+    grid = training_grid()
+    curves = exploration_curves(40, seed=7, around=grid)
+    assert [c.trajectory_id for c in curves] == [EXPLORATION_ID_BASE + i for i in range(40)]
+    assert curves == exploration_curves(40, seed=7, around=grid)  # the seed fixes the set
+    assert curves != exploration_curves(40, seed=8, around=grid)
+    ends = np.array([c.end_m for c in curves])
+    # the square circumscribing the 42 x 18 mm training endpoints: 42 x 42 mm, at their 110 mm depth
+    assert np.all(np.abs(ends[:, :2]) <= 0.021) and np.all(ends[:, 2] == 0.11)
+    assert np.max(np.abs(ends[:, 1])) > 0.009  # wider than the training grid along y
+    amplitudes = np.array([c.amplitude_m for c in curves])
+    assert np.all((np.abs(amplitudes) >= 0.036 * 0.11) & (np.abs(amplitudes) <= 0.11 * 0.11))
+    assert (amplitudes > 0).any() and (amplitudes < 0).any()
+    assert {c.axis for c in curves} == {"x", "y"} and {c.kind for c in curves} == {"curved"}
+    assert exploration_curves(0, seed=7, around=[]) == []
+    with pytest.raises(InvalidParameterError, match="`count` must be an integer >= 0, got -1"):
+        exploration_curves(-1, seed=7, around=grid)
+    with pytest.raises(InvalidParameterError, match="need the straight trajectories"):
+        exploration_curves(2, seed=7, around=[])

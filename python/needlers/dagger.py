@@ -5,20 +5,30 @@ own errors compound), and its command error there is several times that on the t
 round here
 
 1. rolls the current model out in the simulator on the dataset's training trajectories (the test
-   trajectories are never used; ``trajectories`` keeps an evenly spaced subset), with the dataset's target
-   noise, on a seed of its own per round and trajectory;
+   trajectories are never used; ``trajectories`` keeps an evenly spaced subset) and on ``curves`` random
+   curved paths around them (:func:`needlers.trajectories.exploration_curves`, new ones each round), with
+   the dataset's target noise, on a seed of its own per round and trajectory;
 2. labels every visited state with the inverse controller's command there
    (:func:`needlers.rollout.run_insertion` with ``teacher_labels``);
 3. adds those rows to the training rows and refits the recipe's chosen ``(hidden, ridge)``.
 
 A rollout that stops (the simulation fails, for example on inverted elements) keeps the rows made until
 then: those are the states the learner most needs labels for.
+
+The curves are a departure from the paper, which trained on straight insertions only: a learner fitted on
+straight lines meets, on curves, lateral errors and effector positions its straight data never showed the
+teacher's answer for, and rolling it out on curves (never the evaluation's) asks the teacher exactly there.
+Rollouts run in ``workers`` processes; results are gathered in a fixed order, so any worker count gives
+the same model.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import multiprocessing
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -27,14 +37,15 @@ import numpy as np
 import polars as pl
 
 from needlers.dataset.schema import COLUMNS
-from needlers.errors import InvalidParameterError, NeedlersError, SceneMismatchError
+from needlers.elm import ELMRegressor
+from needlers.errors import DatasetError, InvalidParameterError, NeedlersError, SceneMismatchError
 from needlers.metrics import trajectory_metrics
 from needlers.provenance import scene_sha256
 from needlers.recipes import Recipe, fit_recipe, split_data
 from needlers.rollout import ElmController, run_insertion
 from needlers.simulation import Simulator
 from needlers.training import TrainingData, TrainResult, fit_elm, frame_rmse, load_training_data
-from needlers.trajectories import Trajectory
+from needlers.trajectories import Trajectory, exploration_curves
 
 __all__ = ["DaggerRound", "rollout_seed", "train_with_dagger"]
 
@@ -77,17 +88,25 @@ def _pick(trajectories: list[Trajectory], count: int | None) -> list[Trajectory]
     return [trajectories[i] for i in indices]
 
 
-def _labelled_rollout(
-    trajectory: Trajectory, controller: ElmController, scene_toml: str, noise_m: float, seed: int
-) -> tuple[pl.DataFrame, str | None]:
+def curve_seed(seed: int, round_index: int) -> int:
+    """Seed of a round's exploration curves."""
+    sequence = np.random.SeedSequence(entropy=seed, spawn_key=(round_index, 2))
+    return int(sequence.generate_state(1, np.uint64)[0])
+
+
+_Rollout = tuple[Trajectory, ELMRegressor, str, float, int]
+
+
+def _labelled_rollout(task: _Rollout) -> tuple[pl.DataFrame, str | None]:
     """One labelled rollout: its rows (up to where it stopped) and the error that stopped it, if any."""
+    trajectory, model, scene_toml, noise_m, seed = task
     rows: list[dict[str, Any]] = []
     error: str | None = None
     try:
         run_insertion(
             trajectory,
             scene_toml=scene_toml,
-            controller=controller,
+            controller=ElmController(model),
             noise_m=noise_m,
             seed=seed,
             teacher_labels=True,
@@ -97,6 +116,30 @@ def _labelled_rollout(
         error = f"{type(failure).__name__}: {failure}"
     schema = {c.name: c.dtype for c in COLUMNS}
     return pl.DataFrame(rows, schema=schema) if rows else pl.DataFrame(schema=schema), error
+
+
+def _rollouts(
+    tasks: Sequence[_Rollout], workers: int, on_done: Callable[[int], None]
+) -> list[tuple[pl.DataFrame, str | None]]:
+    """Every task's outcome, in task order, from ``workers`` processes (1: inline)."""
+    if workers == 1 or len(tasks) <= 1:
+        outcomes = []
+        for done, task in enumerate(tasks, start=1):
+            outcomes.append(_labelled_rollout(task))
+            on_done(done)
+        return outcomes
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+        outcomes = []
+        try:
+            for done, outcome in enumerate(pool.map(_labelled_rollout, tasks), start=1):
+                outcomes.append(outcome)
+                on_done(done)
+        except BrokenProcessPool:
+            raise DatasetError(
+                "a DAgger worker process died (killed, out of memory, or unable to start)"
+            ) from None
+        return outcomes
 
 
 def _scene(data: TrainingData, scene_toml: str | None) -> str:
@@ -123,15 +166,18 @@ def train_with_dagger(
     *,
     rounds: int,
     trajectories: int | None = None,
+    curves: int = 0,
     scene_toml: str | None = None,
     seed: int = 0,
     test_fraction: float = 0.1,
+    workers: int = 1,
     on_round: Callable[[DaggerRound], None] | None = None,
     on_rollout: Callable[[int, int, int], None] | None = None,
 ) -> TrainResult:
     """Train with ``recipe`` on the dataset, then run ``rounds`` rounds of data aggregation (module notes).
 
-    ``trajectories`` caps the rollouts per round; ``scene_toml`` (default: the dataset's scene) must be the
+    ``trajectories`` caps the straight rollouts per round, ``curves`` adds that many exploration curves
+    per round; ``workers`` processes run them; ``scene_toml`` (default: the dataset's scene) must be the
     dataset's scene. ``on_round(round)`` reports each finished round, ``on_rollout(round, done, total)``
     each rollout. The result's ``recipe`` holds the selection and every round; its train RMSE is over the
     aggregated rows, its test RMSE over the dataset's test rows.
@@ -142,6 +188,10 @@ def train_with_dagger(
         isinstance(trajectories, bool) or not isinstance(trajectories, int) or trajectories < 1
     ):
         raise InvalidParameterError(f"`trajectories` must be an integer >= 1 or None, got {trajectories!r}")
+    for name, value in (("curves", curves), ("workers", workers)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "curves" else 1):
+            bound = 0 if name == "curves" else 1
+            raise InvalidParameterError(f"`{name}` must be an integer >= {bound}, got {value!r}")
     data = dataset if isinstance(dataset, TrainingData) else load_training_data(dataset)
     scene = _scene(data, scene_toml) if rounds > 0 else ""
     noise_m = data.noise_m if data.noise_m is not None else 0.0
@@ -159,19 +209,23 @@ def train_with_dagger(
     chosen = _pick(pool, trajectories)
     aggregated = train_df
     history: list[DaggerRound] = []
+    curve_seeds: list[int] = []
     for round_index in range(1, rounds + 1):
-        controller = ElmController(model)
+        curve_seeds.append(curve_seed(seed, round_index))
+        paths = chosen + exploration_curves(curves, curve_seeds[-1], around=pool)
+        tasks = [(t, model, scene, noise_m, rollout_seed(seed, round_index, t.trajectory_id)) for t in paths]
+
+        def done_callback(done: int, round_index: int = round_index, total: int = len(tasks)) -> None:
+            if on_rollout is not None:
+                on_rollout(round_index, done, total)
+
         frames: list[pl.DataFrame] = []
         stopped: list[tuple[int, str]] = []
-        for done, trajectory in enumerate(chosen, start=1):
-            seed_k = rollout_seed(seed, round_index, trajectory.trajectory_id)
-            frame, error = _labelled_rollout(trajectory, controller, scene, noise_m, seed_k)
+        for trajectory, (frame, error) in zip(paths, _rollouts(tasks, workers, done_callback), strict=True):
             if frame.height:
                 frames.append(frame)
             if error is not None:
                 stopped.append((trajectory.trajectory_id, error))
-            if on_rollout is not None:
-                on_rollout(round_index, done, len(chosen))
         added = pl.concat(frames) if frames else aggregated.clear()
         learner = frame_rmse(model, added).overall_mm if added.height else float("nan")
         tips = (
@@ -190,8 +244,8 @@ def train_with_dagger(
         )
         outcome = DaggerRound(
             round=round_index,
-            rollouts=len(chosen),
-            completed=len(chosen) - len(stopped),
+            rollouts=len(paths),
+            completed=len(paths) - len(stopped),
             rows_added=int(added.height),
             training_rows=int(aggregated.height),
             learner_command_rmse_mm=float(learner),
@@ -215,6 +269,8 @@ def train_with_dagger(
             "dagger": {
                 "rounds": rounds,
                 "trajectories": [t.trajectory_id for t in chosen] if rounds else [],
+                "curves": curves if rounds else 0,
+                "curve_seeds": curve_seeds,
                 "noise_m": noise_m,
                 "history": [r.to_dict() for r in history],
             },

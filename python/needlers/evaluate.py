@@ -43,6 +43,7 @@ from needlers.errors import DatasetError, InvalidParameterError
 from needlers.metrics import summarise, trajectory_metrics
 from needlers.plots import plot_example_paths, plot_rmse_distributions
 from needlers.provenance import check_model_scene
+from needlers.recipes import training_of
 from needlers.rollout import ElmController, run_insertion, steps_for
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory, curved_set
@@ -339,14 +340,15 @@ def model_description(model: ELMRegressor) -> str:
     parts = [f"{model.hidden} {model.activation} neurons, ridge {model.ridge:g}"]
     if model.clip_inputs:
         parts.append("inputs clipped to the training range")
-    extra = model.metadata.get("extra")
-    recipe = extra.get("recipe") if isinstance(extra, dict) else None
-    if isinstance(recipe, dict) and recipe:
-        preset = recipe.get("preset") or {}
-        dagger = recipe.get("dagger") or {}
-        parts.append(f"recipe {preset.get('name')!r}")
-        if dagger.get("rounds"):
-            parts.append(f"{dagger['rounds']} DAgger rounds")
+    training = training_of(model)
+    if training is not None:
+        parts.append(f"recipe {training.preset!r}")
+        if training.dagger_rounds:
+            curves = f" and {training.dagger_curves} curves" if training.dagger_curves else ""
+            parts.append(
+                f"{training.dagger_rounds} DAgger round(s) of {training.dagger_trajectories} straight "
+                f"rollouts{curves}"
+            )
     return ", ".join(parts)
 
 

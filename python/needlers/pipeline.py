@@ -30,7 +30,7 @@ from needlers.dataset.manifest import load_manifest
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.evaluate import EvaluationSummary, evaluate
-from needlers.recipes import PRESETS
+from needlers.recipes import PRESETS, Training, training_of
 from needlers.simulation import Simulator
 from needlers.training import load_training_data, manifest_checksum
 
@@ -61,18 +61,10 @@ PAPER_FOLDER = "paper"
 REPORT_NAME = "reproduction.md"
 
 
-@dataclass(frozen=True)
-class Training:
-    """A recipe run by ``reproduce``: a preset and its DAgger rounds (rollouts per round; None: all)."""
-
-    preset: str
-    dagger_rounds: int = 0
-    dagger_trajectories: int | None = None
-
-
 # The default recipe: hidden size and ridge chosen on held-out trajectories, then one round of data
-# aggregation on 30 of the training trajectories (docs/results.md has the ablation behind it).
-DEFAULT_RECIPE = Training("steer", dagger_rounds=1, dagger_trajectories=30)
+# aggregation on 30 of the training trajectories and 30 exploration curves (docs/results.md has the
+# ablation behind it).
+DEFAULT_RECIPE = Training("steer", dagger_rounds=1, dagger_trajectories=30, dagger_curves=30)
 PAPER_RECIPE = Training("paper")
 
 
@@ -98,15 +90,6 @@ class ReproduceSummary:
     wall_time_s: float
 
 
-def _recipe_of(model: ELMRegressor) -> tuple[object, object]:
-    extra = model.metadata.get("extra")
-    recipe = extra.get("recipe") if isinstance(extra, dict) else None
-    if not isinstance(recipe, dict):
-        return None, None
-    preset, dagger = recipe.get("preset") or {}, recipe.get("dagger") or {}
-    return preset.get("name"), (dagger.get("rounds") or 0, len(dagger.get("trajectories") or []))
-
-
 def _model_is_current(model_path: Path, checksum: str, training: Training) -> bool:
     try:
         model = ELMRegressor.load(model_path)
@@ -115,10 +98,13 @@ def _model_is_current(model_path: Path, checksum: str, training: Training) -> bo
     dataset = model.metadata.get("dataset")
     if not (isinstance(dataset, dict) and dataset.get("manifest_sha256") == checksum):
         return False
-    name, dagger = _recipe_of(model)
-    if name != training.preset:
+    stored = training_of(model)
+    if stored is None or stored.preset != training.preset:
         return False
-    return training.dagger_rounds == 0 or (isinstance(dagger, tuple) and dagger[0] == training.dagger_rounds)
+    if training.dagger_rounds == 0:
+        return stored.dagger_rounds == 0
+    # The stored straight rollouts can be fewer than asked for (a small pool keeps all of it).
+    return (stored.dagger_rounds, stored.dagger_curves) == (training.dagger_rounds, training.dagger_curves)
 
 
 def _stored_test_rmse(model_path: Path) -> float | None:
@@ -128,20 +114,27 @@ def _stored_test_rmse(model_path: Path) -> float | None:
 
 
 def _train(
-    data_folder: Path, model_path: Path, training: Training, say: Callable[[str], None]
+    data_folder: Path, model_path: Path, training: Training, workers: int, say: Callable[[str], None]
 ) -> TrainedModel:
     """Train ``training`` on the dataset (DAgger on the dataset's own scene), or keep a current model."""
     checksum = manifest_checksum(load_manifest(data_folder))
     if _model_is_current(model_path, checksum, training):
         say(f"  keeping {model_path} (recipe {training.preset!r}, trained on this dataset)")
         return TrainedModel(model_path, False, _stored_test_rmse(model_path))
-    rounds = f" with {training.dagger_rounds} DAgger round(s)" if training.dagger_rounds else ""
+    rounds = (
+        f" with {training.dagger_rounds} DAgger round(s) ({training.dagger_trajectories} straight "
+        f"rollouts, {training.dagger_curves} exploration curves)"
+        if training.dagger_rounds
+        else ""
+    )
     say(f"  training recipe {training.preset!r}{rounds} into {model_path}")
     result = train_with_dagger(
         load_training_data(data_folder),
         PRESETS[training.preset],
         rounds=training.dagger_rounds,
         trajectories=training.dagger_trajectories,
+        curves=training.dagger_curves,
+        workers=workers,
     )
     result.save(model_path)
     return TrainedModel(model_path, True, result.test_rmse.overall_mm)
@@ -195,8 +188,8 @@ def reproduce(
         raise DatasetError(f"dataset generation failed for {len(generated.failures)} trajectories ({listed})")
 
     say("stage 2/4: training both ELMs")
-    trained = _train(data_folder, folder / MODEL_NAME, DEFAULT_RECIPE, say)
-    paper = _train(data_folder, folder / PAPER_MODEL_NAME, PAPER_RECIPE, say)
+    trained = _train(data_folder, folder / MODEL_NAME, DEFAULT_RECIPE, workers, say)
+    paper = _train(data_folder, folder / PAPER_MODEL_NAME, PAPER_RECIPE, workers, say)
 
     say(f"stage 3/4: evaluation of the inverse controller and the default recipe into {folder}")
     evaluation = evaluate(

@@ -41,11 +41,13 @@ __all__ = [
     "PRESETS",
     "Recipe",
     "Selection",
+    "Training",
     "fit_recipe",
     "resolve_recipe",
     "select",
     "split_data",
     "train_recipe",
+    "training_of",
 ]
 
 
@@ -209,4 +211,31 @@ def train_recipe(
         split_by=recipe.split_by,
         test_fraction=test_fraction,
         recipe={"preset": recipe.to_dict(), "selection": selection.to_dict()},
+    )
+
+
+@dataclass(frozen=True)
+class Training:
+    """A recipe run by ``reproduce``: a preset and its DAgger rounds (straight rollouts per round, None:
+    all; exploration curves per round)."""
+
+    preset: str
+    dagger_rounds: int = 0
+    dagger_trajectories: int | None = None
+    dagger_curves: int = 0
+
+
+def training_of(model: ELMRegressor) -> Training | None:
+    """The ``Training`` a model's metadata records, or None."""
+    extra = model.metadata.get("extra")
+    recipe = extra.get("recipe") if isinstance(extra, dict) else None
+    if not isinstance(recipe, dict):
+        return None
+    preset, dagger = recipe.get("preset") or {}, recipe.get("dagger") or {}
+    rounds = int(dagger.get("rounds") or 0)
+    return Training(
+        str(preset.get("name")),
+        dagger_rounds=rounds,
+        dagger_trajectories=len(dagger.get("trajectories") or []) if rounds else None,
+        dagger_curves=int(dagger.get("curves") or 0) if rounds else 0,
     )

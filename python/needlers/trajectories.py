@@ -363,4 +363,47 @@ def curved_set(
     ]
 
 
-__all__ = ["Trajectory", "curved", "curved_set", "straight", "training_grid"]
+# Ids of exploration curves start here, clear of every dataset's and evaluation set's ids.
+EXPLORATION_ID_BASE = 1_000_000
+
+
+def exploration_curves(count: int, seed: int, around: Sequence[Trajectory]) -> list[Trajectory]:
+    """``count`` random curved trajectories for data aggregation around the straight lines ``around``.
+
+    Endpoints are uniform over the square that circumscribes the endpoints of ``around`` (same centre,
+    side = their larger lateral extent), at their deepest endpoint's depth ``D``; the sine runs along x
+    or y (equally likely) with an amplitude uniform in [0.036 D, 0.11 D] (4-12 mm at 110 mm) and a random
+    sign. They differ from the evaluation curves (a fixed grid of endpoints, one sign, one amplitude) by
+    construction. Ids run from :data:`EXPLORATION_ID_BASE`; ``seed`` fixes the set.
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+        raise InvalidParameterError(f"`count` must be an integer >= 0, got {count!r}")
+    if count and not around:
+        raise InvalidParameterError("exploration curves need the straight trajectories they surround")
+    curves: list[Trajectory] = []
+    if not count:
+        return curves
+    ends = np.array([t.end_m for t in around])
+    low, high = ends[:, :2].min(axis=0), ends[:, :2].max(axis=0)
+    centre, half_width = 0.5 * (low + high), 0.5 * float(np.max(high - low))
+    depth = float(ends[:, 2].max())
+    rng = np.random.default_rng(seed)
+    for i in range(int(count)):
+        x, y = centre + rng.uniform(-half_width, half_width, size=2)
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        amplitude = sign * depth * float(rng.uniform(0.036, 0.11))
+        axis: Axis = "x" if rng.random() < 0.5 else "y"
+        end = (float(x), float(y), depth)
+        curves.append(curved(end, amplitude_m=amplitude, axis=axis, trajectory_id=EXPLORATION_ID_BASE + i))
+    return curves
+
+
+__all__ = [
+    "EXPLORATION_ID_BASE",
+    "Trajectory",
+    "curved",
+    "curved_set",
+    "exploration_curves",
+    "straight",
+    "training_grid",
+]

@@ -107,8 +107,17 @@ def train(
     ] = 0,
     dagger_trajectories: Annotated[
         int | None,
-        typer.Option(help="Rollouts per DAgger round (default: every training trajectory).", min=1),
+        typer.Option(help="Straight rollouts per DAgger round (default: every training trajectory).", min=1),
     ] = None,
+    dagger_curves: Annotated[
+        int,
+        typer.Option(
+            help="Exploration curves per DAgger round: random curved paths around the training lines "
+            "(not the evaluation's); a departure from the paper's straight-only data.",
+            min=0,
+        ),
+    ] = 0,
+    workers: Annotated[int, typer.Option(help="DAgger rollout processes (1 = run inline).", min=1)] = 2,
     scene: Annotated[
         Path | None,
         typer.Option(help=f"DAgger rollouts: {SCENE_HELP} Must be the dataset's scene (the default)."),
@@ -143,9 +152,10 @@ def train(
             clip_inputs=clip_inputs,
         )
         if dagger_rounds == 0:
-            if dagger_trajectories is not None or scene is not None:
+            if dagger_trajectories is not None or dagger_curves or scene is not None:
                 raise typer.BadParameter(
-                    "--dagger-trajectories and --scene apply to DAgger rounds", param_hint="--dagger-rounds"
+                    "--dagger-trajectories, --dagger-curves and --scene apply to DAgger rounds",
+                    param_hint="--dagger-rounds",
                 )
             result = train_recipe(dataset_folder, recipe, seed=seed, test_fraction=test_fraction)
         else:
@@ -154,6 +164,8 @@ def train(
                 recipe,
                 rounds=dagger_rounds,
                 trajectories=dagger_trajectories,
+                curves=dagger_curves,
+                workers=workers,
                 scene_toml=None if scene is None else read_scene_file(scene),
                 seed=seed,
                 test_fraction=test_fraction,
