@@ -5,12 +5,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import polars as pl
 
 from needlers.elm import ELMRegressor
 from needlers.evaluate import PAPER, SETS, EvaluationSummary, model_description
+from needlers.metrics import plus_minus
 
 __all__ = ["Entry", "comparison_markdown"]
 
@@ -24,33 +24,18 @@ class Entry:
     controller: str
 
 
-def _pm(mean: Any, std: Any, digits: int = 0) -> str:
-    if mean is None:
-        return "-"
-    return f"{mean:.{digits}f} ± {0.0 if std is None else std:.{digits}f}"
-
-
-def _planned(evaluation: EvaluationSummary, controller: str, set_name: str) -> int:
-    """Runs planned for the controller on a set: the completed ones plus those that failed."""
-    done = evaluation.metrics.filter(
-        (pl.col("controller") == controller) & (pl.col("set") == set_name)
-    ).height
-    failed = sum(1 for name, _ in evaluation.failures if name.startswith(f"{controller}-{set_name}-"))
-    return done + failed
-
-
 def _cells(entry: Entry) -> list[str]:
     cells = []
     for set_name in SETS:
         rows = entry.evaluation.summary.filter(
             (pl.col("set") == set_name) & (pl.col("controller") == entry.controller)
         )
-        planned = _planned(entry.evaluation, entry.controller, set_name)
+        planned = entry.evaluation.planned.get((entry.controller, set_name), 0)
         if rows.height:
             row = rows.row(0, named=True)
             cells += [
                 f"{row['trajectories']}/{planned}",
-                _pm(row["tip_rmse_mean_um"], row["tip_rmse_std_um"]),
+                plus_minus(row["tip_rmse_mean_um"], row["tip_rmse_std_um"]),
             ]
         else:
             cells += [f"0/{planned}", "-"]
@@ -60,7 +45,7 @@ def _cells(entry: Entry) -> list[str]:
         cells += [
             f"{t['median_ms']:.3f}",
             f"{t['q25_ms']:.3f}-{t['q75_ms']:.3f}",
-            _pm(t["mean_ms"], t["std_ms"], 3),
+            plus_minus(t["mean_ms"], t["std_ms"], 3),
         ]
     else:
         cells += ["-", "-", "-"]
@@ -91,12 +76,12 @@ def comparison_markdown(
         published = [
             f"{label} (published)",
             "-",
-            _pm(*straight),
+            plus_minus(*straight),
             "-",
-            _pm(*curved),
+            plus_minus(*curved),
             "-",
             "-",
-            _pm(*command, 2),
+            plus_minus(*command, 2),
         ]
         lines.append("| " + " | ".join(published) + " |")
     for entry in entries:

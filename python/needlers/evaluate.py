@@ -23,6 +23,7 @@ import multiprocessing
 import os
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -40,7 +41,7 @@ from needlers.dataset.generate import default_trajectories
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_problems
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
-from needlers.metrics import summarise, trajectory_metrics
+from needlers.metrics import plus_minus, summarise, trajectory_metrics
 from needlers.plots import plot_example_paths, plot_rmse_distributions
 from needlers.provenance import check_model_scene
 from needlers.recipes import training_of
@@ -97,6 +98,8 @@ class EvaluationSummary:
     reused: int
     failures: tuple[tuple[str, str], ...]
     wall_time_s: float
+    # Runs planned per (controller, set): completed ones plus those that failed.
+    planned: dict[tuple[str, str], int]
 
 
 def curved_counts(count: int) -> tuple[int, int]:
@@ -328,13 +331,6 @@ def command_time_stats(label: str, what: str, seconds: np.ndarray[Any, Any]) -> 
     }
 
 
-def _pm(mean: Any, std: Any, digits: int = 0) -> str:
-    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
-        return "n/a"
-    spread = "n/a" if std is None or (isinstance(std, float) and math.isnan(std)) else f"{std:.{digits}f}"
-    return f"{mean:.{digits}f} ± {spread}"
-
-
 def model_description(model: ELMRegressor) -> str:
     """Size, ridge, clipping and, when the model records them, its recipe and DAgger rounds."""
     parts = [f"{model.hidden} {model.activation} neurons, ridge {model.ridge:g}"]
@@ -384,9 +380,9 @@ def _markdown(
         paper = PAPER.get(f"{row['set']}/{row['controller']}")
         lines.append(
             f"| {row['set']} | {row['controller']} | {row['trajectories']}/{len(sets[row['set']])} | "
-            f"{_pm(row['tip_rmse_mean_um'], row['tip_rmse_std_um'])} | "
-            f"{_pm(row['final_error_mean_um'], row['final_error_std_um'])} | "
-            f"{_pm(*paper) if paper else ''} |"
+            f"{plus_minus(row['tip_rmse_mean_um'], row['tip_rmse_std_um'])} | "
+            f"{plus_minus(row['final_error_mean_um'], row['final_error_std_um'])} | "
+            f"{plus_minus(*paper) if paper else ''} |"
         )
     lines += [
         "",
@@ -400,7 +396,7 @@ def _markdown(
         lines.append(
             f"| {row['controller']} | {row['what']} | {row['samples']} | {row['median_ms']:.4f} | "
             f"{row['iqr_ms']:.4f} ({row['q25_ms']:.4f}-{row['q75_ms']:.4f}) | "
-            f"{_pm(row['mean_ms'], row['std_ms'], 4)} | {_pm(*paper, 2) if paper else ''} |"
+            f"{plus_minus(row['mean_ms'], row['std_ms'], 4)} | {plus_minus(*paper, 2) if paper else ''} |"
         )
     lines += [
         "",
@@ -549,4 +545,5 @@ def evaluate(
         reused=reused,
         failures=tuple(failures),
         wall_time_s=time.perf_counter() - started,
+        planned=dict(Counter((controller, set_name) for controller, set_name, _, _ in planned)),
     )

@@ -16,13 +16,22 @@ Per trajectory (paper, section 9):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import Any
 
 import polars as pl
 
 from needlers.errors import InvalidParameterError
 
-__all__ = ["FINAL_TIP_COLUMNS", "TRAJECTORY_KEYS", "aligned_errors", "summarise", "trajectory_metrics"]
+__all__ = [
+    "FINAL_TIP_COLUMNS",
+    "TRAJECTORY_KEYS",
+    "aligned_errors",
+    "plus_minus",
+    "summarise",
+    "trajectory_metrics",
+]
 
 TRAJECTORY_KEYS: tuple[str, ...] = ("trajectory_kind", "trajectory_id")
 # Columns of ``final_tips`` besides the keys: the state after the last step.
@@ -149,3 +158,14 @@ def summarise(metrics: pl.DataFrame, by: Sequence[str]) -> pl.DataFrame:
         )
         .sort(list(by))
     )
+
+
+def plus_minus(mean: Any, std: Any, digits: int = 0) -> str:
+    """``mean ± std`` for tables; ``n/a`` for a missing or NaN value."""
+
+    def missing(value: Any) -> bool:
+        return value is None or (isinstance(value, float) and math.isnan(value))
+
+    if missing(mean):
+        return "n/a"
+    return f"{mean:.{digits}f} ± {'n/a' if missing(std) else f'{std:.{digits}f}'}"
