@@ -11,7 +11,9 @@ from typer.testing import CliRunner
 from needlers.cli import app
 from needlers.elm import ELMRegressor
 from needlers.models import pretrained_model_path
+from needlers.pipeline import DEFAULT_RECIPE
 from needlers.provenance import scene_sha256
+from needlers.recipes import training_of
 from needlers.simulation import Simulator
 from small_case import write_scene
 
@@ -23,7 +25,7 @@ def test_the_shipped_model_was_trained_on_the_default_scene() -> None:
     # Fails when the default scene changes without the model being retrained on it.
     assert model.metadata["scene"]["sha256"] == scene_sha256(Simulator().scene_toml)
     assert model.metadata["dataset"]["manifest_sha256"]
-    assert model.metadata["extra"]["recipe"]["preset"]["name"] == "steer"
+    assert training_of(model) == DEFAULT_RECIPE  # what `needlers reproduce` trains
 
 
 def test_simulate_with_the_elm_and_no_model_uses_the_shipped_one(tmp_path: Path) -> None:

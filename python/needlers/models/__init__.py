@@ -1,6 +1,7 @@
 """The pretrained ELM shipped with the package: ``default`` (``default.npz`` + ``default.json``).
 
-It is the default recipe (``needlers train --preset steer`` with one DAgger round) trained on the default
+It is the default recipe (:data:`needlers.pipeline.DEFAULT_RECIPE`: ``needlers train --preset steer`` with one
+DAgger round of 30 straight rollouts and 30 exploration curves) trained on the default
 scene's straight dataset (``needlers generate``); its JSON records that scene's content hash and the dataset's
 manifest checksum, so using it on another scene is refused unless the user allows the mismatch. ``needlers
 reproduce`` trains the same recipe from scratch.
