@@ -25,10 +25,7 @@ the same model.
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -36,9 +33,10 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from needlers._pool import as_finished
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
-from needlers.errors import DatasetError, InvalidParameterError, NeedlersError, SceneMismatchError
+from needlers.errors import InvalidParameterError, NeedlersError, SceneMismatchError
 from needlers.metrics import trajectory_metrics
 from needlers.provenance import scene_sha256
 from needlers.recipes import Recipe, fit_recipe, split_data
@@ -94,12 +92,13 @@ def curve_seed(seed: int, round_index: int) -> int:
     return int(sequence.generate_state(1, np.uint64)[0])
 
 
-_Rollout = tuple[Trajectory, ELMRegressor, str, float, int]
+# (position in the round, path, model, scene TOML, noise (m), noise seed)
+_Rollout = tuple[int, Trajectory, ELMRegressor, str, float, int]
 
 
-def _labelled_rollout(task: _Rollout) -> tuple[pl.DataFrame, str | None]:
-    """One labelled rollout: its rows (up to where it stopped) and the error that stopped it, if any."""
-    trajectory, model, scene_toml, noise_m, seed = task
+def _labelled_rollout(task: _Rollout) -> tuple[int, pl.DataFrame, str | None]:
+    """One labelled rollout: its position, its rows (up to where it stopped) and the error that stopped it."""
+    index, trajectory, model, scene_toml, noise_m, seed = task
     rows: list[dict[str, Any]] = []
     error: str | None = None
     try:
@@ -115,31 +114,21 @@ def _labelled_rollout(task: _Rollout) -> tuple[pl.DataFrame, str | None]:
     except NeedlersError as failure:
         error = f"{type(failure).__name__}: {failure}"
     schema = {c.name: c.dtype for c in COLUMNS}
-    return pl.DataFrame(rows, schema=schema) if rows else pl.DataFrame(schema=schema), error
+    return index, pl.DataFrame(rows, schema=schema) if rows else pl.DataFrame(schema=schema), error
 
 
 def _rollouts(
     tasks: Sequence[_Rollout], workers: int, on_done: Callable[[int], None]
 ) -> list[tuple[pl.DataFrame, str | None]]:
-    """Every task's outcome, in task order, from ``workers`` processes (1: inline)."""
-    if workers == 1 or len(tasks) <= 1:
-        outcomes = []
-        for done, task in enumerate(tasks, start=1):
-            outcomes.append(_labelled_rollout(task))
-            on_done(done)
-        return outcomes
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
-        outcomes = []
-        try:
-            for done, outcome in enumerate(pool.map(_labelled_rollout, tasks), start=1):
-                outcomes.append(outcome)
-                on_done(done)
-        except BrokenProcessPool:
-            raise DatasetError(
-                "a DAgger worker process died (killed, out of memory, or unable to start)"
-            ) from None
-        return outcomes
+    """Every task's outcome, in task order (so the model does not depend on ``workers``)."""
+    outcomes: dict[int, tuple[pl.DataFrame, str | None]] = {}
+    finished = as_finished(
+        _labelled_rollout, tasks, workers, on_loss="no round is kept, so rerun the training"
+    )
+    for done, (index, frame, error) in enumerate(finished, start=1):
+        outcomes[index] = (frame, error)
+        on_done(done)
+    return [outcomes[i] for i in range(len(tasks))]
 
 
 def _scene(data: TrainingData, scene_toml: str | None) -> str:
@@ -213,7 +202,10 @@ def train_with_dagger(
     for round_index in range(1, rounds + 1):
         curve_seeds.append(curve_seed(seed, round_index))
         paths = chosen + exploration_curves(curves, curve_seeds[-1], around=pool)
-        tasks = [(t, model, scene, noise_m, rollout_seed(seed, round_index, t.trajectory_id)) for t in paths]
+        tasks = [
+            (i, t, model, scene, noise_m, rollout_seed(seed, round_index, t.trajectory_id))
+            for i, t in enumerate(paths)
+        ]
 
         def done_callback(done: int, round_index: int = round_index, total: int = len(tasks)) -> None:
             if on_rollout is not None:

@@ -19,14 +19,11 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing
 import os
 import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -37,6 +34,7 @@ import polars as pl
 import pyarrow.parquet as pq
 
 from needlers import __version__
+from needlers._pool import as_finished
 from needlers.dataset.generate import default_trajectories
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_problems
 from needlers.elm import ELMRegressor
@@ -274,25 +272,7 @@ def _check_config(runs: Path, config: dict[str, Any], overwrite: bool) -> None:
 
 
 def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[tuple[_Task, str | None]]:
-    if workers == 1 or len(tasks) <= 1:
-        for task in tasks:
-            yield _run_task(task)
-        return
-    pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(tasks)), mp_context=multiprocessing.get_context("spawn")
-    )
-    try:
-        futures: list[Future[tuple[_Task, str | None]]] = [pool.submit(_run_task, t) for t in tasks]
-        for future in as_completed(futures):
-            try:
-                yield future.result()
-            except BrokenProcessPool:
-                raise DatasetError(
-                    "a worker process died (killed, out of memory, or unable to start); finished runs are "
-                    "kept, so rerunning resumes"
-                ) from None
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    return as_finished(_run_task, tasks, workers, on_loss="finished runs are kept, so rerunning resumes")
 
 
 def predict_times_s(

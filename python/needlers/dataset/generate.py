@@ -8,13 +8,10 @@ started with the ``spawn`` method (safe with the native core's threads); ``worke
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
 import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -32,6 +29,7 @@ from rich.progress import (
 )
 
 from needlers import __version__
+from needlers._pool import as_finished
 from needlers.dataset.manifest import (
     MANIFEST_NAME,
     Configuration,
@@ -202,24 +200,12 @@ def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool)
 
 
 def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[_Outcome]:
-    if workers == 1 or len(tasks) <= 1:
-        for task in tasks:
-            yield _run_trajectory(task)
-        return
-    context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context)
-    try:
-        futures: list[Future[_Outcome]] = [pool.submit(_run_trajectory, task) for task in tasks]
-        for future in as_completed(futures):
-            try:
-                yield future.result()
-            except BrokenProcessPool:
-                raise DatasetError(
-                    "a worker process died (killed, out of memory, or unable to start); finished shards are "
-                    "kept in the manifest, so rerunning resumes"
-                ) from None
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    return as_finished(
+        _run_trajectory,
+        tasks,
+        workers,
+        on_loss="finished shards are kept in the manifest, so rerunning resumes",
+    )
 
 
 def _progress(enabled: bool, console: Console) -> Progress:
