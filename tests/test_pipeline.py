@@ -68,11 +68,16 @@ def test_reproduce_quick_runs_the_four_stages_and_resumes(
     for row in rows:
         assert row in table, row
     assert "6/6" in table and "Wall time of this reproduction" in table
+    assert "dataset 6 insertions generated, 0 kept; 2 of 2 models trained" in table
+    assert "30 evaluation runs simulated, 0 kept" in table
 
     manifest = (tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text()
     again = runner.invoke(app, args)
     assert again.exit_code == 0, again.output
     assert again.output.count("(kept)") == 2 and "0 runs simulated, 20 reused" in again.output
+    table = (results / "reproduction.md").read_text()
+    assert "dataset 0 insertions generated, 6 kept; 0 of 2 models trained" in table
+    assert "0 evaluation runs simulated, 30 kept" in table
     assert (
         json.loads(manifest)["shards"]
         == json.loads((tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text())["shards"]

@@ -140,6 +140,25 @@ def _train(
     return TrainedModel(model_path, True, result.test_rmse.overall_mm)
 
 
+def _header(
+    data_folder: Path,
+    folder: Path,
+    generated: GenerateSummary,
+    models: tuple[TrainedModel, ...],
+    evaluations: tuple[EvaluationSummary, ...],
+) -> str:
+    """Where everything is and what this call computed itself (the wall time covers only that)."""
+    trained = sum(model.trained for model in models)
+    simulated = sum(e.simulated for e in evaluations)
+    reused = sum(e.reused for e in evaluations)
+    return (
+        f"Dataset `{data_folder}`; evaluations in `{folder}` and `{folder / PAPER_FOLDER}`. This call: "
+        f"dataset {generated.generated} insertions generated, {generated.reused} kept; {trained} of "
+        f"{len(models)} models trained, the others kept; {simulated} evaluation runs simulated, "
+        f"{reused} kept."
+    )
+
+
 def reproduce(
     out: str | Path = "results",
     *,
@@ -218,7 +237,7 @@ def reproduce(
             ],
             {paper_label: ELMRegressor.load(paper.path), default_label: ELMRegressor.load(trained.path)},
             wall_time_s=wall_time_s,
-            header=f"Dataset `{data_folder}`; evaluations in `{folder}` and `{folder / PAPER_FOLDER}`.",
+            header=_header(data_folder, folder, generated, (trained, paper), (evaluation, paper_evaluation)),
         ),
         encoding="utf-8",
     )
