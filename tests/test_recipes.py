@@ -16,8 +16,9 @@ import pytest
 from typer.testing import CliRunner
 
 from needlers.cli import app
+from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
-from needlers.recipes import PRESETS, resolve_recipe, train_recipe
+from needlers.recipes import PRESETS, Training, resolve_recipe, train_recipe, training_of
 from test_training import MANIFEST, synthetic_frame
 
 runner = CliRunner()
@@ -142,3 +143,19 @@ def test_train_cli_rejects_bad_input(
     result = runner.invoke(app, ["train", str(tmp_path), "--out", str(tmp_path / "m"), *args])
     assert result.exit_code != 0 and named in result.output, result.output
     assert "Traceback" not in result.output
+
+
+def test_training_of_reads_the_recorded_recipe_and_nothing_else() -> None:
+    model = ELMRegressor(hidden=3)
+    assert training_of(model) is None  # no metadata
+    model.metadata = {"extra": {"recipe": {}}}
+    assert training_of(model) is None  # an empty record names no recipe
+    model.metadata = {
+        "extra": {
+            "recipe": {
+                "preset": {"name": "steer"},
+                "dagger": {"rounds": 1, "trajectories": [3, 4], "curves": 5},
+            }
+        }
+    }
+    assert training_of(model) == Training("steer", dagger_rounds=1, dagger_trajectories=2, dagger_curves=5)

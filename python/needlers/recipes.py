@@ -231,7 +231,9 @@ def training_of(model: ELMRegressor) -> Training | None:
     recipe = extra.get("recipe") if isinstance(extra, dict) else None
     if not isinstance(recipe, dict):
         return None
-    preset, dagger = recipe.get("preset") or {}, recipe.get("dagger") or {}
+    preset, dagger = recipe.get("preset"), recipe.get("dagger") or {}
+    if not isinstance(preset, dict) or not isinstance(preset.get("name"), str):
+        return None  # fitted directly, or by a version that did not record its recipe
     rounds = int(dagger.get("rounds") or 0)
     return Training(
         str(preset.get("name")),
