@@ -71,7 +71,7 @@ def test_quick_study_writes_well_formed_outputs_that_agree_between_levels(tmp_pa
     assert "wall time" in result.output
 
 
-def test_a_uniform_scene_refines_its_cells_to_even_counts_and_a_graded_one_its_spacings() -> None:
+def test_refinement_scales_even_cell_counts_graded_spacings_and_the_coupling_points() -> None:
     cells = tomllib.loads(refined_scene("[tissue]\ncells = [8, 8, 12]\n", 1.5))["tissue"]["cells"]
     assert cells == [12, 12, 18]
     cells = tomllib.loads(refined_scene("[tissue]\ncells = [10, 10, 14]\n", 1.5))["tissue"]["cells"]
@@ -80,6 +80,10 @@ def test_a_uniform_scene_refines_its_cells_to_even_counts_and_a_graded_one_its_s
     grading = tomllib.loads(refined_scene(graded, 2.0))["tissue"]["grading"]
     assert grading["fine_spacing_m"] == pytest.approx(0.004)
     assert grading["coarse_spacing_m"] == pytest.approx(0.01)
+    # The coupling points refine with the mesh: the spacing stays the same fraction of an element.
+    spaced = "[interaction]\ncoupling_spacing_m = 0.003\n"
+    interaction = tomllib.loads(refined_scene(spaced, 1.5))["interaction"]
+    assert interaction["coupling_spacing_m"] == pytest.approx(0.002)
     # The refined scene is complete and equals the scene itself at factor 1.
     assert Simulator(refined_scene(None, 1.0)).scene_toml == Simulator().scene_toml
 

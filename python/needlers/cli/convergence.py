@@ -28,7 +28,8 @@ def convergence(
         str,
         typer.Option(
             help="Resolution factors, comma-separated (1: the scene's mesh). A uniform grid multiplies "
-            "tissue.cells (rounded to even counts), a graded one divides its fine and coarse spacings."
+            "tissue.cells (rounded to even counts), a graded one divides its fine and coarse spacings; "
+            "both divide interaction.coupling_spacing_m."
         ),
     ] = _DEFAULT_LEVELS,
     out: Annotated[

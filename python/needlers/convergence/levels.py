@@ -5,7 +5,10 @@ A level is a resolution factor ``f`` applied to the scene's own mesh (``f = 1``)
 - a uniform grid refines ``tissue.cells`` by ``f``, each count rounded to an even number (at least 2)
   so that the insertion axis ``x = y = 0`` stays on a node line, as on the packaged meshes;
 - a graded grid (``[tissue.grading] enabled``) divides ``fine_spacing_m`` and ``coarse_spacing_m`` by
-  ``f``; the band widths and the growth ratio stay.
+  ``f``; the band widths and the growth ratio stay;
+- either way ``interaction.coupling_spacing_m`` is divided by ``f``: the coupling points are the
+  interface's quadrature, and it must stay a fixed fraction of the element. At a fixed spacing a finer
+  mesh starts to resolve the single point loads instead of a line (docs/physics.md, "Mesh convergence").
 
 ``f < 1`` coarsens. Every level is built before anything runs, so a mesh the scene refuses (elements
 finer than the coupling's calibration limit, more nodes than the box limit) is an error naming
@@ -107,6 +110,8 @@ def refined_scene(scene_toml: str | None, factor: float) -> str:
         grading["coarse_spacing_m"] = float(grading["coarse_spacing_m"]) / factor
     else:
         tissue["cells"] = [_even(int(c) * factor) for c in tissue["cells"]]
+    interaction = resolved["interaction"]
+    interaction["coupling_spacing_m"] = float(interaction["coupling_spacing_m"]) / factor
     return _toml(resolved)
 
 
