@@ -192,6 +192,32 @@ def test_predict_one_matches_predict(
     assert m.predict_one(list(x_test[0])).shape == (3,)
 
 
+@pytest.mark.parametrize("activation", ACTIVATIONS)
+@pytest.mark.parametrize("clip_inputs", [False, True])
+def test_the_native_policy_predicts_as_numpy_does(
+    activation: str, clip_inputs: bool, data: tuple[FloatArray, FloatArray, FloatArray, FloatArray]
+) -> None:
+    x, y, x_test, _ = data
+    m = ELMRegressor(130, activation, clip_inputs=clip_inputs).fit(x[:500], y[:500])  # type: ignore[arg-type]
+    policy = m.native_policy()
+    assert policy is m.native_policy() and policy.hidden == 130  # built once
+    # Inside the training range and far outside it (where clipping, if on, holds the output).
+    for row in [*x_test[:20], 3.0 * x_test[0], np.array([50.0, -50.0, 0.0, 0.0, 9.0, -9.0])]:
+        np.testing.assert_allclose(policy.predict(list(row)), m.predict_one(row), rtol=0.0, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match=r"ELM input.*index 2.*finite"):
+        policy.predict([0.0, 0.0, float("nan"), 0.0, 0.0, 0.0])
+
+
+def test_the_native_policy_needs_a_controller_network() -> None:
+    rng = np.random.default_rng(2)
+    x = rng.uniform(-1.0, 1.0, (100, 4))
+    m = ELMRegressor(10).fit(x, x[:, :3])
+    with pytest.raises(InvalidParameterError, match=r"6 inputs .* 3 outputs.*4 inputs and 3 outputs"):
+        m.native_policy()
+    with pytest.raises(InvalidParameterError, match="not fitted"):
+        ELMRegressor(10).native_policy()
+
+
 def test_constant_columns_are_handled() -> None:
     rng = np.random.default_rng(3)
     x = rng.uniform(-1.0, 1.0, (200, 3))

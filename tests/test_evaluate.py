@@ -71,7 +71,7 @@ def test_evaluate_writes_results_and_resumes(model_path: Path, tmp_path: Path) -
         assert row in text
     for paper in ("70 ± 1", "91 ± 23", "818 ± 108", "213 ± 517", "2.69 ± 0.34", "0.91 ± 0.67", "0.164"):
         assert paper in text
-    assert "predict_one (bare)" in text and "whole command from Python" in text
+    assert "NumPy predict_one, for comparison" in text and "network in the native step" in text
     runs = sorted(p.name for p in (out / "runs").glob("*.parquet"))
     assert runs == [
         "elm-curved-00000.parquet",

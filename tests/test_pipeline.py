@@ -40,6 +40,13 @@ def test_a_trained_elm_steers_a_closed_loop_insertion(tmp_path: Path) -> None:
     # The commands respect the robot speed limit per step and axis ...
     commands = log.select("command_x_mm", "command_y_mm", "command_z_mm").to_numpy()
     assert np.abs(commands).max() <= limit_mm + 1e-9
+    # ... and are the model's prediction for the logged inputs (evaluated natively), clipped to that limit.
+    inputs = log.select(
+        "effector_x_mm", "effector_y_mm", "effector_z_mm", "error_x_mm", "error_y_mm", "error_z_mm"
+    )
+    predicted = np.clip(model.predict(inputs.to_numpy()), -limit_mm, limit_mm)
+    np.testing.assert_allclose(commands, predicted, rtol=0.0, atol=1e-9)
+    assert (log["command_time_s"] > 0.0).all()
     # ... and the learnt controller drives the tip down to the end point's depth, close to the path.
     assert log["tip_z_mm"][-1] > 8.0
     assert trajectory_metrics(log)["tip_rmse_um"][0] < 1000.0

@@ -64,7 +64,7 @@ def comparison_markdown(
         "Tip RMSE per trajectory over the punctured steps against the clean target, mean ± std over the "
         "completed runs; completed counts them against the runs planned (a run that stops counts against its "
         "controller). Command time per control step: the inverse controller's sensitivities and QP (native), "
-        "the ELM's whole command from Python.",
+        "the ELM's inputs, network and clip inside the native step.",
         "",
         "| controller | straight completed | straight tip RMSE (um) | curved completed "
         "| curved tip RMSE (um) | command median (ms) | command IQR (ms) | command mean ± std (ms) |",

@@ -27,6 +27,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from needlers import _core
 from needlers.errors import InvalidParameterError, SolverError
 
 FloatArray = npt.NDArray[np.float64]
@@ -143,6 +144,7 @@ class ELMRegressor:
         # Provenance read back by `load` (dataset checksum, RMSE, ...); empty for a freshly fitted model.
         self.metadata: dict[str, Any] = {}
         self._arrays: dict[str, FloatArray] | None = None
+        self._policy: _core.ElmPolicy | None = None
 
     # ----------------------------------------------------------------------------------------------------
     # fitting
@@ -214,6 +216,7 @@ class ELMRegressor:
         sigmoid ``g(z) = 1/2 + tanh(z / 2) / 2`` the halves are absorbed too, leaving one ``tanh``.
         """
         self._arrays = arrays
+        self._policy = None
         w, b, beta = arrays["input_weights"], arrays["biases"], arrays["output_weights"]
         w_f = (w / arrays["x_std"]).T
         b_f = b - (arrays["x_mean"] / arrays["x_std"]) @ w.T
@@ -254,6 +257,31 @@ class ELMRegressor:
         if "x_min" not in arrays:
             return None
         return arrays["x_min"].copy(), arrays["x_max"].copy()
+
+    def native_policy(self) -> _core.ElmPolicy:
+        """The fitted network as a native ``needlers._core.ElmPolicy``, built once and kept: the form the
+        control loop evaluates inside the simulator's step (:meth:`needlers.simulation.Simulator.step_elm`).
+
+        The learned controller's network maps (effector mm, error mm) to a command (mm): 6 inputs and 3
+        outputs; another shape raises :class:`~needlers.errors.InvalidParameterError`."""
+        arrays = self._require_fitted()
+        if self._policy is None:
+            n_in, n_out = arrays["input_weights"].shape[1], arrays["output_weights"].shape[1]
+            if (n_in, n_out) != (6, 3):
+                raise InvalidParameterError(
+                    f"a controller network maps 6 inputs (effector, error) to 3 outputs (command), "
+                    f"this model has {n_in} inputs and {n_out} outputs"
+                )
+            clip = (None, None) if self._clip is None else self._clip
+            self._policy = _core.ElmPolicy(
+                self._w_f.ravel(),
+                self._b_f,
+                self._out.ravel(),
+                self._offset,
+                "relu" if self._relu else "tanh",
+                *clip,
+            )
+        return self._policy
 
     @property
     def n_inputs(self) -> int:

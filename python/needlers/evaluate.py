@@ -493,14 +493,14 @@ def evaluate(
 
     timing_rows = [
         command_time_stats(c, what, frame.filter(pl.col("controller") == c)["command_time_s"].to_numpy())
-        for c, what in (("inverse", "sensitivities + QP (native)"), ("elm", "whole command from Python"))
+        for c, what in (("inverse", "sensitivities + QP (native)"), ("elm", "network in the native step"))
         if frame.filter(pl.col("controller") == c).height
     ]
     elm_inputs = frame.filter(pl.col("controller") == "elm").select(INPUT_COLUMNS).to_numpy()
     if elm_inputs.shape[0]:
         pick = np.random.default_rng(0).permutation(elm_inputs.shape[0])[:_PREDICT_SAMPLES]
         bare = predict_times_s(model, elm_inputs[pick])
-        timing_rows.append(command_time_stats("elm", "predict_one (bare)", bare))
+        timing_rows.append(command_time_stats("elm", "NumPy predict_one, for comparison", bare))
     times = pl.DataFrame(timing_rows)
 
     metrics.write_parquet(folder / "results.parquet")

@@ -5,8 +5,9 @@ speed (it stays at the end once reached), the noisy target adds ``U(-noise_m, no
 controller turns the effector position and the tip-to-(noisy)-target error into a base command:
 
 - ``"inverse"``: the inverse FE controller (QP on the linearised needle-tissue system, in Rust);
-- an :class:`ElmController`: the ELM predicts the command ``C`` and the base moves at most the speed limit per
-  axis toward ``E_ff + C`` (the paper's rollout rule); the orientation always follows the RCM.
+- an :class:`ElmController`: the ELM predicts the command ``C`` and the base moves by ``C`` clipped to the
+  speed limit per axis (the paper's rollout rule), the network evaluated inside the native step; the
+  orientation always follows the RCM.
 
 Before the first step the needle is aligned with the trajectory's chord (entry point to endpoint): the robot
 points the needle at the goal before inserting. For a straight trajectory that is its direction; a curved one
@@ -19,7 +20,6 @@ command: the labels of data aggregation (:mod:`needlers.dagger`).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -40,15 +40,13 @@ _MM = 1e3
 
 @dataclass
 class ElmController:
-    """Drives the base with an ELM trained on (effector position, tip error) [mm] -> command [mm]."""
+    """Drives the base with an ELM trained on (effector position, tip error) [mm] -> command [mm]; the
+    network is evaluated inside the native step (:meth:`ELMRegressor.native_policy`)."""
 
     model: ELMRegressor
 
-    def command_mm(
-        self, effector_mm: np.ndarray[Any, Any], error_mm: np.ndarray[Any, Any]
-    ) -> np.ndarray[Any, Any]:
-        """Predicted base displacement (mm) for one step."""
-        return self.model.predict_one(np.concatenate([effector_mm, error_mm]))
+    def __post_init__(self) -> None:
+        self.policy = self.model.native_policy()
 
 
 def steps_for(trajectory: Trajectory, sim: Simulator) -> int:
@@ -109,15 +107,12 @@ def run_insertion(
             displacement = command.displacement_m
             command_time, status = command.time_s, command.status
         else:
-            t0 = time.perf_counter()
-            c_mm = controller.command_mm(effector * _MM, error * _MM)
-            command_time = time.perf_counter() - t0
             if teacher_labels:
                 # Begins the step linearised about the previous (ELM) command, as the teacher's own
-                # rollouts are; step_toward then finishes it with the ELM's command.
+                # rollouts are; step_elm then finishes it with the ELM's command.
                 label = sim.inverse_command(target, ahead)
-            report = sim.step_toward(effector + c_mm / _MM)
-            displacement, status = report.base_displacement_m, "elm"
+            report, displacement, command_time = sim.step_elm(controller.policy, target)
+            status = "elm"
             if teacher_labels:
                 displacement, status, command_time = label.displacement_m, label.status, label.time_s
         row: dict[str, Any] = {

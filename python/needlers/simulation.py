@@ -211,6 +211,15 @@ class Simulator:
         """One step with the base translated by ``displacement_m`` (m, within the speed limit per axis)."""
         return StepReport._from(self._core.step_command(vector3("displacement_m", displacement_m)))
 
+    def step_elm(self, policy: Any, target_m: Any) -> tuple[StepReport, FloatArray, float]:
+        """One step commanded by a learned controller toward ``target_m`` (m), the network evaluated in the
+        native step: ``policy`` (:meth:`needlers.elm.ELMRegressor.native_policy`) maps the base position and
+        the target minus the tip (mm) to a displacement (mm), clipped to the speed limit per axis (the
+        paper's rollout rule). Finishes a step begun by :meth:`inverse_command`. Returns the report, the
+        displacement applied (m) and the command's time (s)."""
+        report, displacement, command_s = self._core.step_elm(policy, vector3("target_m", target_m))
+        return StepReport._from(report), displacement, command_s
+
     def step_toward(self, base_target_m: Any) -> StepReport:
         """One step moving the base straight toward ``base_target_m`` (m), at most the speed limit per
         axis."""

@@ -2,6 +2,7 @@
 //! `needlers.errors` classes. No physics lives here.
 
 mod arrays;
+mod elm;
 mod errors;
 mod needle;
 mod scenes;
@@ -14,6 +15,9 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+    #[pymodule_export]
+    use super::elm::PyElmPolicy;
 
     #[pymodule_export]
     use super::needle::{quaternion_from_matrix, quaternion_from_wxyz, rcm_orientation, PyNeedle};

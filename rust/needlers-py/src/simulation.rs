@@ -1,5 +1,7 @@
 //! `needlers._core.Simulator`: the insertion scene with its inverse controller.
 
+use std::time::Instant;
+
 use nalgebra::Vector3;
 use needlers_core::control::{InverseCommand, InverseController, QpStatus};
 use needlers_core::insertion::{Insertion, StepReport};
@@ -10,6 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::from_vectors;
+use crate::elm::PyElmPolicy;
 use crate::errors::{to_py_err, IntoPyResult};
 
 fn vec3(v: [f64; 3]) -> Vector3<f64> {
@@ -300,6 +303,43 @@ impl PySimulator {
             .py_err()?;
         self.last_dq = dq;
         report_dict(py, &report)
+    }
+
+    /// One step commanded by the learned controller `policy` toward `target_m` (m), evaluated
+    /// natively: the network's displacement for (base position, target minus tip), clipped to the
+    /// speed limit per axis. Finishes a step begun by `inverse_command`. Returns the step's report,
+    /// the displacement applied (m) and the command's time (s: inputs, network and clip).
+    #[allow(clippy::type_complexity)]
+    fn step_elm<'py>(
+        &mut self,
+        py: Python<'py>,
+        policy: PyRef<'py, PyElmPolicy>,
+        target_m: [f64; 3],
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<f64>>, f64)> {
+        let target = vec3(target_m);
+        let pending = std::mem::replace(&mut self.pending, false);
+        let limit = self.sim.step_limit_m();
+        let network = &policy.inner;
+        let sim = &mut self.sim;
+        let (report, dq, command_s) = py
+            .detach(
+                || -> needlers_core::Result<(StepReport, Vector3<f64>, f64)> {
+                    let started = Instant::now();
+                    let error = target - sim.tip_position_m();
+                    let command = network.command_m(&sim.base_position_m(), &error)?;
+                    let dq = command.map(|v| v.clamp(-limit, limit));
+                    let command_s = started.elapsed().as_secs_f64();
+                    let report = if pending {
+                        sim.finish_step(&dq)?
+                    } else {
+                        sim.step(&dq)?
+                    };
+                    Ok((report, dq, command_s))
+                },
+            )
+            .py_err()?;
+        self.last_dq = dq;
+        Ok((report_dict(py, &report)?, array3(py, &dq), command_s))
     }
 
     /// Inverse command toward `target_m` (look-ahead target `ahead_m`) and the step it commands,

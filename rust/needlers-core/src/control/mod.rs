@@ -1,8 +1,11 @@
-//! Inverse control: the quadratic programme that turns linearised tip and entry-point
-//! sensitivities into a robot base command, and the controller that runs it every step.
+//! Control of the robot base: the inverse controller (the quadratic programme that turns linearised
+//! tip and entry-point sensitivities into a base command, run every step) and the native evaluation
+//! of a trained learned controller.
 
+mod elm;
 mod inverse;
 mod qp;
 
+pub use elm::{ElmActivation, ElmPolicy, ELM_INPUTS, ELM_OUTPUTS};
 pub use inverse::{InverseCommand, InverseController};
 pub use qp::{CommandQp, QpInput, QpOutcome, QpStatus, QpWeights};
