@@ -8,6 +8,16 @@ use nalgebra::{Matrix3, Vector3};
 use needlers_core::control::InverseController;
 use needlers_core::insertion::Insertion;
 
+/// The needle's centreline where it passes the entry point (m, world): the entry's wall.
+fn entry_wall(sim: &Insertion) -> Vector3<f64> {
+    let entry = sim.entry_point_m().unwrap();
+    let p = sim.needle().project(&entry).unwrap();
+    sim.needle()
+        .centreline_point(p.element, p.s)
+        .unwrap()
+        .position
+}
+
 fn replay(commands: &[Vector3<f64>]) -> Insertion {
     let mut sim = small_scene("");
     for c in commands {
@@ -18,7 +28,8 @@ fn replay(commands: &[Vector3<f64>]) -> Insertion {
 
 /// The tip Jacobian must match to 2 % of its largest entry; the entry Jacobian's frame is
 /// internal, so each column's lateral magnitude (perpendicular to the needle at the entry) is
-/// compared, to 5 %.
+/// compared, to 5 %. The entry gap is the needle wall's (the centreline where it passes the
+/// entry point), not the tissue point's, which lags it by the interface's stretch.
 #[test]
 fn sensitivities_match_finite_differences_of_full_steps() {
     // Inserted 10 mm with a slight lateral drift: a smooth regime (tip cutting, shaft sliding).
@@ -42,7 +53,7 @@ fn sensitivities_match_finite_differences_of_full_steps() {
             let mut sim = replay(&commands);
             let r = sim.step(&(nominal + Vector3::ith(i, sign * eps))).unwrap();
             tips[j] = r.tip_position_m;
-            entries[j] = sim.entry_point_m().unwrap();
+            entries[j] = entry_wall(&sim);
             directions[j] = sim.needle().tip_direction().into_inner();
         }
         direction_fd.set_column(i, &((directions[0] - directions[1]) / (2.0 * eps)));
@@ -70,10 +81,13 @@ fn sensitivities_match_finite_differences_of_full_steps() {
         err < 0.02 * scale,
         "J_dir differs by {err:e} (scale {scale:e})"
     );
-    // The entry rows: each column's lateral entry displacement has the analytic magnitude.
-    for i in 0..3 {
-        let analytic = Vector3::new(s.entry_jacobian[(0, i)], s.entry_jacobian[(1, i)], 0.0).norm();
-        let fd_lateral = {
+    // The entry rows: each column's lateral entry displacement has the analytic magnitude, to 5 %
+    // of the largest column. The axial column's lateral response is a few % of the lateral ones
+    // and carries the needle's slide through the entry over the step (the wall is read where the
+    // needle passes the entry point, the rows hold fixed points of the needle), so it is held to
+    // the same absolute bound, not to 5 % of itself.
+    let lateral_fd: Vec<f64> = (0..3)
+        .map(|i| {
             let entry = sim.entry_point_m().unwrap();
             let p = sim.needle().project(&entry).unwrap();
             let d = sim
@@ -84,11 +98,15 @@ fn sensitivities_match_finite_differences_of_full_steps() {
                 .into_inner();
             let v = entry_fd[i];
             (v - d * d.dot(&v)).norm()
-        };
+        })
+        .collect();
+    let scale = lateral_fd.iter().copied().fold(1e-3, f64::max);
+    for (i, &fd_lateral) in lateral_fd.iter().enumerate() {
+        let analytic = Vector3::new(s.entry_jacobian[(0, i)], s.entry_jacobian[(1, i)], 0.0).norm();
         println!("J_ent column {i}: analytic {analytic:e}, finite differences {fd_lateral:e}");
         assert!(
-            (analytic - fd_lateral).abs() < 0.05 * fd_lateral.max(1e-3),
-            "column {i}: {analytic:e} vs {fd_lateral:e}"
+            (analytic - fd_lateral).abs() < 0.05 * scale,
+            "column {i}: {analytic:e} vs {fd_lateral:e} (scale {scale:e})"
         );
     }
     // The prediction at the nominal command is the step's actual result.
@@ -97,6 +115,22 @@ fn sensitivities_match_finite_differences_of_full_steps() {
     assert!((r.tip_position_m - s.predicted_tip_m).norm() < 1e-9);
     let direction = sim_nominal.needle().tip_direction().into_inner();
     assert!((direction - s.predicted_tip_direction).norm() < 1e-9);
+    // The predicted entry gap is the wall's lateral displacement from the entry's rest point.
+    let d = sim_nominal.needle().tip_direction().into_inner();
+    let moved = entry_wall(&sim_nominal) - sim_nominal.entry_rest_point_m().unwrap();
+    let lateral = (moved - d * d.dot(&moved)).norm();
+    let tissue_moved =
+        sim_nominal.entry_point_m().unwrap() - sim_nominal.entry_rest_point_m().unwrap();
+    let tissue_lateral = (tissue_moved - d * d.dot(&tissue_moved)).norm();
+    println!(
+        "entry gap: predicted {:e}, wall {lateral:e}, tissue point {tissue_lateral:e}",
+        s.entry_gap_m.norm()
+    );
+    assert!(
+        (s.entry_gap_m.norm() - lateral).abs() < 0.02 * lateral,
+        "entry gap {:e} vs the wall's {lateral:e}",
+        s.entry_gap_m.norm()
+    );
 }
 
 #[test]

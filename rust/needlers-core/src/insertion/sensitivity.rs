@@ -10,11 +10,13 @@
 //!
 //! ```text
 //! J_tip = h dv_tip - h^2 X_n,tip,a W_aa^-1 D_a
-//! J_ent = F_lat h^2 E X_t,a W_aa^-1 D_a
+//! J_ent = F_lat h^2 E X_t,a W_aa^-1 D_a + C_ent,lat W_aa^-1 D_a
 //! ```
 //!
-//! with `X = A^-1 H^T`, `E` the entry material point's interpolation and `F_lat` the two lateral
-//! directions there. The tip's rotation over the step follows from the same formula on the tip
+//! with `X = A^-1 H^T`, `E` the entry material point's interpolation, `F_lat` the two lateral
+//! directions there and `C_ent,lat` the entry block's lateral interface compliances: the gap is
+//! that of the needle's wall, the tissue point's displacement plus the interface's stretch
+//! `held - c lambda`, which does not depend on the mesh the way the point's own does. The tip's rotation over the step follows from the same formula on the tip
 //! node's rotational rows, `J_rot = h dw_tip - h^2 X_n,tip_rot,a W_aa^-1 D_a`, and the tip
 //! direction `t` turns by it: `J_dir = d t / d dq = -[t]_x J_rot`. Sliding rows keep their
 //! force (`d lambda = 0`), separated contact rows stay
@@ -49,8 +51,10 @@ pub struct Sensitivities {
     pub predicted_tip_direction: Vector3<f64>,
     /// `d g_ent / d dq` (dimensionless); zero before the entry point is active.
     pub entry_jacobian: Matrix2x3<f64>,
-    /// Entry point's lateral displacement from its rest position at the end of the step with
-    /// the nominal base translation (m), in the two lateral directions of the needle there.
+    /// Lateral displacement of the needle's wall at the entry point from the entry point's rest
+    /// position at the end of the step with the nominal base translation (m), in the two lateral
+    /// directions of the needle there: the tissue point's displacement plus the interface's
+    /// stretch (the near field the mesh does not carry).
     pub entry_gap_m: Vector2<f64>,
     /// Rows held in the linearisation.
     pub active_rows: usize,
@@ -169,6 +173,20 @@ impl Insertion {
                     }
                     for (i, n) in lateral.iter().enumerate() {
                         entry_jacobian[(i, c)] = dt * dt * n.dot(&v);
+                    }
+                }
+                // The needle's wall sits the interface's stretch beyond the mesh point: a held
+                // lateral row ends at `n . (x_needle - x_tissue) = held - c lambda` (step.rs).
+                // The mesh point alone moves as the continuum does at `r_eq ~ h`, so its gap
+                // grows as the mesh is refined; the wall's is the mesh-independent one.
+                for i in 0..2 {
+                    let r = r0 + 1 + i;
+                    let c_row = w.row_compliance[r];
+                    entry_gap_m[i] += w.row_held_stretch[r] - c_row * w.lambda0[r];
+                    if let Some(j) = active.iter().position(|&row| row == r) {
+                        for c in 0..3 {
+                            entry_jacobian[(i, c)] += c_row * y[(j, c)];
+                        }
                     }
                 }
             }
