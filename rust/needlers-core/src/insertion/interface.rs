@@ -23,7 +23,7 @@ use crate::error::{NeedlersError, Result};
 
 /// Equivalent radius of a line load along a line of mesh nodes, over the element size across
 /// the needle, for lateral (plane-strain) loading: `(poisson, r_eq / h)`, measured on the
-/// Kuhn-split box mesh by `tests/insertion_interface.rs`. It grows towards incompressibility as
+/// Kuhn-split box mesh by `tests/integration/insertion_interface.rs`. It grows towards incompressibility as
 /// the linear tetrahedra start to lock (their far field then also departs from Kelvin's log:
 /// 4 % at 0.45, 6 % at 0.48, 14 % at 0.49). Flat below 0 (0.190 measured at -0.9).
 const NODE_LINE_LATERAL: [(f64, f64); 12] = [

@@ -4,8 +4,7 @@ use nalgebra::Vector3;
 use needlers_core::mesh::{barycentric, box_mesh, BoxFace, TetLocator, TetMesh};
 use needlers_core::NeedlersError;
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 #[test]
 fn counts_volume_orientation_and_conformity() {

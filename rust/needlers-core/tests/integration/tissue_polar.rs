@@ -4,8 +4,7 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use needlers_core::tissue::{polar_rotation, polar_rotation_near};
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 impl Rng {
     /// A rotation by up to `max_angle` rad about a random axis.

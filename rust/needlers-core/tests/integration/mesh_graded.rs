@@ -9,8 +9,7 @@ use needlers_core::mesh::{
 };
 use needlers_core::NeedlersError;
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 const BOX_M: [f64; 3] = [0.1, 0.1, 0.14];
 

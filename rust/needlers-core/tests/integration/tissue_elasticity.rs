@@ -5,8 +5,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
 use needlers_core::tissue::{Material, Prescribed, Rayleigh, StaticLoad, Tissue};
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 fn foam() -> Material {
     Material::default()

@@ -4,8 +4,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use needlers_core::tissue::{Material, TetElement};
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 fn max_abs(m: &Matrix3<f64>) -> f64 {
     m.iter().fold(0.0, |a, v| a.max(v.abs()))

@@ -1,8 +1,7 @@
 //! Solver behaviour: warm start, iteration limit, reports and input errors.
 
-mod constraints_support;
 
-use constraints_support::{random_spd, SplitMix};
+use crate::constraints_support::{random_spd, SplitMix};
 use nalgebra::DMatrix;
 use needlers_core::constraints::{ConstraintSolver, Law, SolveMethod, SolverSettings};
 use needlers_core::NeedlersError;

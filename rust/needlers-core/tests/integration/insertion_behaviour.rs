@@ -1,8 +1,7 @@
 //! Behaviour of the constraint-based needle-tissue interaction on small scenes.
 
-mod insertion_support;
 
-use insertion_support::{axial_step, push, small_config, small_scene};
+use crate::insertion_support::{axial_step, push, small_config, small_scene};
 use nalgebra::Vector3;
 use needlers_core::insertion::Insertion;
 

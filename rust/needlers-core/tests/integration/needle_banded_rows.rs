@@ -2,8 +2,7 @@
 
 use needlers_core::needle::BandedSym;
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 #[test]
 fn row_major_multi_column_solve_equals_single_solves_bit_for_bit() {

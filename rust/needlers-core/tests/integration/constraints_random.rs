@@ -1,8 +1,7 @@
 //! Random positive definite problems with mixed laws: every law must hold at the solution.
 
-mod constraints_support;
 
-use constraints_support::{check_laws, delta_of, random_spd, SplitMix};
+use crate::constraints_support::{check_laws, delta_of, random_spd, SplitMix};
 use needlers_core::constraints::{ConstraintSolver, Law, SolverSettings};
 
 fn random_laws(rng: &mut SplitMix, blocks: usize, with_coulomb: bool) -> Vec<Law> {

@@ -1,8 +1,7 @@
 //! Single-block problems with closed-form solutions, one per law.
 
-mod constraints_support;
 
-use constraints_support::{check_laws, delta_of};
+use crate::constraints_support::{check_laws, delta_of};
 use nalgebra::DMatrix;
 use needlers_core::constraints::{ConstraintSolver, Law, SolverSettings};
 

@@ -1,9 +1,8 @@
 //! The controller's sensitivities against central finite differences of full steps, and the
 //! controller's invariants (RCM, speed limit, KKT) along a controlled insertion.
 
-mod insertion_support;
 
-use insertion_support::{small_config, small_scene};
+use crate::insertion_support::{small_config, small_scene};
 use nalgebra::{Matrix3, Vector3};
 use needlers_core::control::InverseController;
 use needlers_core::insertion::Insertion;

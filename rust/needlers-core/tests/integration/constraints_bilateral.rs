@@ -1,8 +1,7 @@
 //! All-bilateral problems are linear systems: both solve paths must match a direct LU solve.
 
-mod constraints_support;
 
-use constraints_support::{delta_of, random_spd, SplitMix};
+use crate::constraints_support::{delta_of, random_spd, SplitMix};
 use nalgebra::{DMatrix, DVector};
 use needlers_core::constraints::{ConstraintSolver, Law, SolveMethod, SolverSettings};
 

@@ -7,8 +7,7 @@ use needlers_core::mesh::{box_mesh, BoxFace};
 use needlers_core::sparse::{FactorKind, FactorOrdering};
 use needlers_core::tissue::{Material, Rayleigh, Tissue};
 
-mod random_support;
-use random_support::Rng;
+use crate::random_support::Rng;
 
 /// A container-fixed foam block, deformed a little and assembled for one dynamic step.
 fn assembled(kind: FactorKind) -> Tissue {
