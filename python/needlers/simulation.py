@@ -117,11 +117,6 @@ class Simulator:
     def __init__(self, scene_toml: str | None = None) -> None:
         self._core = _core.Simulator(scene_toml)
 
-    @classmethod
-    def from_file(cls, path: str | Path | None) -> Simulator:
-        """A simulator for the scene file ``path`` (``None``: the default scene)."""
-        return cls(None if path is None else read_scene_file(path))
-
     @property
     def scene_toml(self) -> str:
         """The exact resolved configuration (every key) as TOML."""

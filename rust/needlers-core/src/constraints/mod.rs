@@ -11,19 +11,23 @@
 //!
 //! # Units
 //!
-//! `lambda` is a **force** in N, `delta` a gap in m and `W` a compliance in m/N. With an implicit
-//! step in displacement unknowns the system matrix `A = M/dt^2 + C/dt + K` is a stiffness (N/m),
-//! so `W = H A^-1 H^T` is in m/N and `dx = A^-1 H^T lambda` is the correction in m. This folds the
-//! time step into `W`: SOFA's impulse `lambda_sofa = lambda dt` (N s) pairs with
-//! `W_sofa = W / dt` (m/(N s)). Thresholds (puncture, cutting, friction) are therefore compared
+//! `lambda` is a **force** in N, `delta` a gap in m and `W` a compliance in m/N. The insertion
+//! steps in velocity unknowns with backward Euler over a step `h`: with the bodies' step matrices
+//! `A` (mass-like, kg), a force `lambda` held over the step moves a row by
+//! `h^2 H A^-1 H^T lambda`, so `W = h^2 H A^-1 H^T` (plus the interface's compliance on its
+//! diagonal) is in m/N. SOFA's impulse `lambda_sofa = lambda h` (N s) pairs with
+//! `W_sofa = W / h` (m/(N s)). Thresholds (puncture, cutting, friction) are therefore compared
 //! directly with forces in N.
 //!
 //! # Method
 //!
-//! Projected block Gauss-Seidel: per sweep, each block solves its law exactly against the current
-//! forces of the others (its 3x3 diagonal block is inverted once per solve). Convergence is
-//! measured as the largest `|W_ii d lambda_i|` (m) of a sweep. When every block is bilateral the
-//! problem is a linear system and is solved directly by dense Cholesky.
+//! Exact where possible ([`SolverSettings::direct_bilateral`]): a problem whose every block is
+//! bilateral is a linear system, solved by a dense Cholesky factorisation of `W`; one whose laws
+//! are all force bounds (everything but Coulomb friction, which the insertion does not use) by a
+//! primal-dual active-set method. Otherwise (Coulomb friction, a singular `W`, an active set that
+//! does not settle) projected block Gauss-Seidel: per sweep, each block solves its law exactly
+//! against the current forces of the others (its diagonal block inverted once per solve), until
+//! the largest `|W_ii d lambda_i|` (m) of a sweep is below the tolerance.
 
 mod active_set;
 mod block;

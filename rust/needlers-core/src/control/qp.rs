@@ -1,4 +1,4 @@
-//! The inverse controller's QP (brief section 5), solved with Clarabel.
+//! The inverse controller's QP (objective and terms: docs/controller.md), solved with Clarabel.
 //!
 //! ```text
 //! min_dq  1/2 |J_tip dq - e|^2 + 1/2 w_ent |g_ent + J_ent dq|^2 + 1/2 eps |dq|^2

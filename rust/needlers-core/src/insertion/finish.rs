@@ -39,13 +39,13 @@ impl Insertion {
         Ok(())
     }
 
-    /// Phase 2: completes the step begun by [`Insertion::begin_step`] with the base translated
+    /// Phase 2: completes the step begun by [`Insertion::begin_step_with`] with the base translated
     /// by `dq_m`. On error (solver failure, divergence) the message names the step and the
     /// committed state is left as it was.
     pub fn finish_step(&mut self, dq_m: &Vector3<f64>) -> Result<StepReport> {
         if !self.work.begun {
             return Err(NeedlersError::Solver(
-                "finish_step needs begin_step first".into(),
+                "finish_step needs begin_step_with first".into(),
             ));
         }
         self.check_command(dq_m)?;

@@ -95,7 +95,7 @@ pub(crate) struct StepWork {
 /// Tissue, needle, robot base and their constraint-based interaction, stepped in time.
 ///
 /// A step is taken either at once ([`Insertion::step`], a given base translation) or in two
-/// phases for control: [`Insertion::begin_step`] (free motion, constraints, compliance and the
+/// phases for control: [`Insertion::begin_step_with`] (free motion, constraints, compliance and the
 /// constraint solve with the base held), then [`Insertion::sensitivities`] and
 /// [`Insertion::finish_step`] with the chosen base translation. The base orientation always
 /// follows the remote centre of motion (the entry point, the origin).

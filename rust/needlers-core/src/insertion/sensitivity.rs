@@ -63,11 +63,11 @@ pub struct Sensitivities {
 }
 
 impl Insertion {
-    /// Sensitivities of the step begun by [`Insertion::begin_step`]; see the module docs.
+    /// Sensitivities of the step begun by [`Insertion::begin_step_with`]; see the module docs.
     pub fn sensitivities(&mut self) -> Result<Sensitivities> {
         if !self.work.begun {
             return Err(NeedlersError::Solver(
-                "sensitivities need begin_step first".into(),
+                "sensitivities need begin_step_with first".into(),
             ));
         }
         let t0 = Instant::now();

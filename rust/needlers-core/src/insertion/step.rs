@@ -27,12 +27,6 @@ use crate::needle::centreline_point_of;
 const CONTACT_MARGIN_M: f64 = 0.002;
 
 impl Insertion {
-    /// Phase 1 of a step with the base held as the nominal motion; see
-    /// [`Insertion::begin_step_with`].
-    pub fn begin_step(&mut self) -> Result<()> {
-        self.begin_step_with(&Vector3::zeros())
-    }
-
     /// Phase 1 of a step: assembles and factorises both bodies, computes their free motion,
     /// builds the constraint blocks and the compliance, and solves the constraint problem with
     /// the base translated by `nominal_dq_m` (m): the point the sensitivities linearise about (a

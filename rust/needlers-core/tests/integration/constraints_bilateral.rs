@@ -1,6 +1,5 @@
 //! All-bilateral problems are linear systems: both solve paths must match a direct LU solve.
 
-
 use crate::constraints_support::{delta_of, random_spd, SplitMix};
 use nalgebra::{DMatrix, DVector};
 use needlers_core::constraints::{ConstraintSolver, Law, SolveMethod, SolverSettings};

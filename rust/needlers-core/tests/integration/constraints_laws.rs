@@ -1,6 +1,5 @@
 //! Single-block problems with closed-form solutions, one per law.
 
-
 use crate::constraints_support::{check_laws, delta_of};
 use nalgebra::DMatrix;
 use needlers_core::constraints::{ConstraintSolver, Law, SolverSettings};

@@ -1,6 +1,5 @@
 //! Random positive definite problems with mixed laws: every law must hold at the solution.
 
-
 use crate::constraints_support::{check_laws, delta_of, random_spd, SplitMix};
 use needlers_core::constraints::{ConstraintSolver, Law, SolverSettings};
 

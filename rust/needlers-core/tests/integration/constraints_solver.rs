@@ -1,6 +1,5 @@
 //! Solver behaviour: warm start, iteration limit, reports and input errors.
 
-
 use crate::constraints_support::{random_spd, SplitMix};
 use nalgebra::DMatrix;
 use needlers_core::constraints::{ConstraintSolver, Law, SolveMethod, SolverSettings};

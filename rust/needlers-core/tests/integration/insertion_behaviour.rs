@@ -1,6 +1,5 @@
 //! Behaviour of the constraint-based needle-tissue interaction on small scenes.
 
-
 use crate::insertion_support::{axial_step, push, small_config, small_scene};
 use nalgebra::Vector3;
 use needlers_core::insertion::Insertion;

@@ -1,7 +1,6 @@
 //! The controller's sensitivities against central finite differences of full steps, and the
 //! controller's invariants (RCM, speed limit, KKT) along a controlled insertion.
 
-
 use crate::insertion_support::{small_config, small_scene};
 use nalgebra::{Matrix3, Vector3};
 use needlers_core::control::InverseController;

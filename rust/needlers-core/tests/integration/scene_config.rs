@@ -10,7 +10,7 @@ fn default() -> SceneConfig {
 }
 
 #[test]
-fn default_scene_parses_validates_and_matches_the_brief() {
+fn default_scene_parses_validates_and_holds_the_documented_values() {
     let c = default();
     assert_eq!(c.tissue.size_m, [0.1, 0.1, 0.14]);
     assert_eq!(c.tissue.cells, [10, 10, 14]);
