@@ -21,7 +21,7 @@
 //!
 //! # Method
 //!
-//! Exact where possible ([`SolverSettings::direct_bilateral`]): a problem whose every block is
+//! Exact where possible ([`SolverSettings::exact_where_possible`]): a problem whose every block is
 //! bilateral is a linear system, solved by a dense Cholesky factorisation of `W`; one whose laws
 //! are all force bounds (everything but Coulomb friction, which the insertion does not use) by a
 //! primal-dual active-set method. Otherwise (Coulomb friction, a singular `W`, an active set that

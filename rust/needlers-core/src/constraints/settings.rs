@@ -16,7 +16,7 @@ pub struct SolverSettings {
     /// [`super::Law::Bilateral`] by a dense Cholesky factorisation of `W`, problems whose laws
     /// are all force bounds (everything but Coulomb friction) by a primal-dual active-set
     /// method. Default `true`. A singular `W` or unsettled active set falls back to Gauss-Seidel.
-    pub direct_bilateral: bool,
+    pub exact_where_possible: bool,
 }
 
 impl Default for SolverSettings {
@@ -24,7 +24,7 @@ impl Default for SolverSettings {
         Self {
             tolerance_m: 1e-9,
             max_iterations: 1000,
-            direct_bilateral: true,
+            exact_where_possible: true,
         }
     }
 }

@@ -93,7 +93,7 @@ impl ConstraintSolver {
         self.delta.resize(m, 0.0);
 
         let all_bilateral = laws.iter().all(|l| matches!(l, Law::Bilateral));
-        if self.settings.direct_bilateral
+        if self.settings.exact_where_possible
             && all_bilateral
             && solve_cholesky(w, delta_free, &mut self.factor, lambda, &mut self.scratch)
         {
@@ -108,7 +108,7 @@ impl ConstraintSolver {
             });
         }
 
-        if self.settings.direct_bilateral {
+        if self.settings.exact_where_possible {
             if let Some(iterations) = self.active_set.solve(
                 w,
                 delta_free,

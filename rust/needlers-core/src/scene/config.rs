@@ -112,7 +112,7 @@ impl SceneConfig {
         SolverSettings {
             tolerance_m: self.interaction.solver_tolerance_m,
             max_iterations: self.interaction.solver_max_iterations,
-            direct_bilateral: true,
+            exact_where_possible: true,
         }
     }
 }

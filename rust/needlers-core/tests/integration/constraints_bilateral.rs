@@ -54,7 +54,7 @@ fn gauss_seidel_path_converges_to_lu_solve() {
     let settings = SolverSettings {
         tolerance_m: 1e-14,
         max_iterations: 20_000,
-        direct_bilateral: false,
+        exact_where_possible: false,
     };
     let mut solver = ConstraintSolver::new(settings).unwrap();
     let m = 12;

@@ -8,7 +8,7 @@ fn solve(w: &DMatrix<f64>, delta_free: &[f64], laws: &[Law]) -> (Vec<f64>, Vec<f
     let settings = SolverSettings {
         tolerance_m: 1e-15,
         max_iterations: 10_000,
-        direct_bilateral: true,
+        exact_where_possible: true,
     };
     let mut solver = ConstraintSolver::new(settings).unwrap();
     let mut lambda = vec![0.0; delta_free.len()];

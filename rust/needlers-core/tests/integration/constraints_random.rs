@@ -32,7 +32,7 @@ fn settings() -> SolverSettings {
     SolverSettings {
         tolerance_m: 1e-13,
         max_iterations: 50_000,
-        direct_bilateral: true,
+        exact_where_possible: true,
     }
 }
 

@@ -23,7 +23,7 @@ fn tight() -> SolverSettings {
     SolverSettings {
         tolerance_m: 1e-12,
         max_iterations: 100_000,
-        direct_bilateral: true,
+        exact_where_possible: true,
     }
 }
 
@@ -62,7 +62,7 @@ fn iteration_limit_is_reported_not_hidden() {
     // Gauss-Seidel only: the exact active-set path would solve it.
     let settings = SolverSettings {
         max_iterations: 1,
-        direct_bilateral: false,
+        exact_where_possible: false,
         ..tight()
     };
     let mut solver = ConstraintSolver::new(settings).unwrap();
@@ -148,7 +148,7 @@ fn bad_inputs_are_errors() {
         let s = SolverSettings {
             tolerance_m,
             max_iterations,
-            direct_bilateral: true,
+            exact_where_possible: true,
         };
         assert!(matches!(
             ConstraintSolver::new(s),
@@ -170,7 +170,7 @@ fn active_set_matches_gauss_seidel() {
             .unwrap();
         assert_eq!(report.method, SolveMethod::ActiveSet, "seed {seed}");
         let mut iterative = ConstraintSolver::new(SolverSettings {
-            direct_bilateral: false,
+            exact_where_possible: false,
             max_iterations: 200_000,
             ..tight()
         })
