@@ -13,10 +13,8 @@
 
 use nalgebra::DMatrix;
 
+use super::dense::{cholesky_solve, REDUNDANT_PIVOT};
 use super::law::Law;
-
-/// Pivots below this fraction of the largest diagonal entry mark redundant rows.
-const REDUNDANT_PIVOT: f64 = 1e-10;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Side {
@@ -261,7 +259,7 @@ fn gradient(w: &DMatrix<f64>, delta_free: &[f64], x: &[f64], i: usize) -> f64 {
 }
 
 /// Solves the free rows of `W x = -delta_free` with the bound rows fixed at their values in `x`,
-/// into `rhs` (free order); redundant rows are dropped (see [`cholesky_solve`]).
+/// into `rhs` (free order); redundant rows are dropped (see [`super::dense`]).
 fn solve_free_block(
     w: &DMatrix<f64>,
     delta_free: &[f64],
@@ -285,89 +283,5 @@ fn solve_free_block(
         }
         s
     }));
-    cholesky_solve(matrix, rhs, k, dropped)
-}
-
-/// In-place dense Cholesky of the row-major `k x k` matrix `a`, then the solve of `a x = b`
-/// into `b`. A pivot below [`REDUNDANT_PIVOT`] times the largest diagonal entry marks its row as
-/// redundant (a linear combination of earlier rows up to round-off: coupling points closer than
-/// the mesh resolution): the row is dropped and its unknown set to zero, which gives the
-/// solution of the remaining rows instead of forces blown up by round-off. Returns `false` only
-/// for a non-finite or negative matrix.
-fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize, dropped: &mut Vec<bool>) -> bool {
-    if !cholesky_factor(a, k, dropped) {
-        return false;
-    }
-    if k > 0 {
-        cholesky_substitute(a, b, k, dropped);
-    }
-    true
-}
-
-/// The factorisation half of [`cholesky_solve`]: `a` becomes its lower factor, `dropped` marks
-/// the redundant rows. `false` for a non-finite or negative matrix (`true` for `k = 0`).
-pub(crate) fn cholesky_factor(a: &mut [f64], k: usize, dropped: &mut Vec<bool>) -> bool {
-    let max_diag = (0..k).map(|i| a[i * k + i]).fold(0.0, f64::max);
-    if !(max_diag.is_finite() && max_diag > 0.0) {
-        return k == 0;
-    }
-    let floor = REDUNDANT_PIVOT * max_diag;
-    dropped.clear();
-    dropped.resize(k, false);
-    for j in 0..k {
-        let mut d = a[j * k + j];
-        for p in 0..j {
-            d -= a[j * k + p] * a[j * k + p];
-        }
-        if !d.is_finite() {
-            return false;
-        }
-        if d <= floor {
-            dropped[j] = true;
-            for p in 0..=j {
-                a[j * k + p] = 0.0;
-            }
-            for i in (j + 1)..k {
-                a[i * k + j] = 0.0;
-            }
-            continue;
-        }
-        let ljj = d.sqrt();
-        a[j * k + j] = ljj;
-        for i in (j + 1)..k {
-            let mut s = a[i * k + j];
-            for p in 0..j {
-                s -= a[i * k + p] * a[j * k + p];
-            }
-            a[i * k + j] = s / ljj;
-        }
-    }
-    true
-}
-
-/// The substitution half of [`cholesky_solve`] with the factor `l` of [`cholesky_factor`]:
-/// `b <- a^-1 b`, zero on dropped rows.
-pub(crate) fn cholesky_substitute(l: &[f64], b: &mut [f64], k: usize, dropped: &[bool]) {
-    for i in 0..k {
-        if dropped[i] {
-            b[i] = 0.0;
-            continue;
-        }
-        let mut s = b[i];
-        for p in 0..i {
-            s -= l[i * k + p] * b[p];
-        }
-        b[i] = s / l[i * k + i];
-    }
-    for i in (0..k).rev() {
-        if dropped[i] {
-            b[i] = 0.0;
-            continue;
-        }
-        let mut s = b[i];
-        for p in (i + 1)..k {
-            s -= l[p * k + i] * b[p];
-        }
-        b[i] = s / l[i * k + i];
-    }
+    cholesky_solve(matrix, rhs, k, REDUNDANT_PIVOT, dropped)
 }

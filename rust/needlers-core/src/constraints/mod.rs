@@ -31,6 +31,7 @@
 
 mod active_set;
 mod block;
+mod dense;
 mod direct;
 mod gauss_seidel;
 mod law;
@@ -38,7 +39,7 @@ mod report;
 mod settings;
 mod solver;
 
-pub(crate) use active_set::{cholesky_factor, cholesky_substitute};
+pub(crate) use dense::{cholesky_factor, cholesky_substitute};
 pub use law::Law;
 pub use report::{SolveMethod, SolveReport};
 pub use settings::SolverSettings;

@@ -28,6 +28,7 @@ pub struct ConstraintSolver {
     delta: Vec<f64>,
     factor: Vec<f64>,
     scratch: Vec<f64>,
+    dropped: Vec<bool>,
     active_set: ActiveSetWork,
 }
 
@@ -41,6 +42,7 @@ impl ConstraintSolver {
             delta: Vec::new(),
             factor: Vec::new(),
             scratch: Vec::new(),
+            dropped: Vec::new(),
             active_set: ActiveSetWork::default(),
         })
     }
@@ -95,7 +97,14 @@ impl ConstraintSolver {
         let all_bilateral = laws.iter().all(|l| matches!(l, Law::Bilateral));
         if self.settings.exact_where_possible
             && all_bilateral
-            && solve_cholesky(w, delta_free, &mut self.factor, lambda, &mut self.scratch)
+            && solve_cholesky(
+                w,
+                delta_free,
+                &mut self.factor,
+                lambda,
+                &mut self.scratch,
+                &mut self.dropped,
+            )
         {
             self.evaluate_delta(w, delta_free, lambda);
             let residual = self.max_bilateral_residual();
