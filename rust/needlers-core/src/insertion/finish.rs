@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use super::material::MaterialPoint;
 use super::report::StepReport;
 use super::rows::BlockKind;
-use super::scene::{CouplingPoint, Insertion};
+use super::system::{CouplingPoint, Insertion};
 use crate::constraints::SolveReport;
 use crate::error::{NeedlersError, Result};
 

@@ -24,9 +24,9 @@ mod interface;
 mod material;
 mod report;
 mod rows;
-mod scene;
 mod sensitivity;
 mod step;
+mod system;
 
 pub use frame::frame_around;
 pub use interface::{
@@ -36,5 +36,5 @@ pub use interface::{
 pub use material::MaterialPoint;
 pub use report::{StageTimings, StepReport};
 pub use rows::BlockKind;
-pub use scene::{CouplingPoint, Insertion};
 pub use sensitivity::Sensitivities;
+pub use system::{CouplingPoint, Insertion};

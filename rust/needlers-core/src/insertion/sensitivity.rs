@@ -27,7 +27,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, Matrix2x3, Matrix3, SVector, UnitQuaternion, Vector2, Vector3};
 
 use super::rows::BlockKind;
-use super::scene::Insertion;
+use super::system::Insertion;
 use crate::constraints::{cholesky_factor, cholesky_substitute, Law};
 use crate::error::{NeedlersError, Result};
 

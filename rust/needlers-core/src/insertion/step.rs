@@ -18,7 +18,7 @@ use super::frame::frame_around;
 use super::material::MaterialPoint;
 use super::report::StageTimings;
 use super::rows::{needle_row, tissue_row, Block, BlockKind};
-use super::scene::Insertion;
+use super::system::Insertion;
 use crate::constraints::{Law, SolveReport};
 use crate::error::{NeedlersError, Result};
 use crate::needle::centreline_point_of;

@@ -1,4 +1,5 @@
-//! The insertion scene: tissue, needle, robot base and the interaction state between them.
+//! The insertion system: tissue, needle, robot base and the interaction state between them (its
+//! configuration is `crate::scene`).
 
 use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 
