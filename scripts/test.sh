@@ -10,4 +10,5 @@ cargo test --workspace
 ruff check python tests
 ruff format --check python tests
 mypy
+python -m mypy.stubtest needlers._core
 python -m pytest -q

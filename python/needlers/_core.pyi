@@ -1,13 +1,30 @@
 """Type stubs of the native extension (``rust/needlers-py``). Use the wrappers in :mod:`needlers`."""
 
+from typing import final
+
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self
 
 _F = npt.NDArray[np.float64]
 _I = npt.NDArray[np.int64]
 _B = npt.NDArray[np.bool_]
 _V3 = tuple[float, float, float] | list[float]
 _Q = tuple[float, float, float, float] | list[float]
+
+__all__ = [
+    "VERSION",
+    "ElmPolicy",
+    "Needle",
+    "Simulator",
+    "Tissue",
+    "box_mesh",
+    "graded_box_mesh",
+    "packaged_scenes",
+    "quaternion_from_matrix",
+    "quaternion_from_wxyz",
+    "rcm_orientation",
+]
 
 VERSION: str
 
@@ -23,9 +40,10 @@ def graded_box_mesh(
     coarse_spacing_m: float,
 ) -> tuple[_F, _I]: ...
 
+@final
 class Tissue:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         nodes: _F,
         tets: _I,
         *,
@@ -35,7 +53,7 @@ class Tissue:
         fixed: _I,
         rayleigh_mass: float = 0.0,
         rayleigh_stiffness: float = 0.0,
-    ) -> None: ...
+    ) -> Self: ...
     def solve_static(
         self,
         forces_n: _F,
@@ -69,9 +87,10 @@ def quaternion_from_wxyz(wxyz: _Q) -> list[float]: ...
 def quaternion_from_matrix(rows: list[list[float]]) -> list[float]: ...
 def rcm_orientation(base_position_m: _V3, rcm_point_m: _V3) -> list[float]: ...
 
+@final
 class Needle:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         length_m: float,
         radius_m: float,
@@ -82,7 +101,7 @@ class Needle:
         density_kg_m3: float = 7850.0,
         rayleigh_mass: float = 0.0,
         rayleigh_stiffness: float = 0.0,
-    ) -> None: ...
+    ) -> Self: ...
     def set_base_pose(self, position_m: _V3, rotation_wxyz: _Q) -> None: ...
     def reset_to_base(self) -> None: ...
     def solve_static_tip(
@@ -101,9 +120,10 @@ class Needle:
     @property
     def node_count(self) -> int: ...
 
+@final
 class ElmPolicy:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         input_weights: _F,
         biases: _F,
         output_weights: _F,
@@ -111,13 +131,14 @@ class ElmPolicy:
         activation: str,
         clip_lower: _F | None = None,
         clip_upper: _F | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def hidden(self) -> int: ...
     def predict(self, x: list[float] | tuple[float, ...]) -> list[float]: ...
 
+@final
 class Simulator:
-    def __init__(self, scene_toml: str | None = None) -> None: ...
+    def __new__(cls, scene_toml: str | None = None) -> Self: ...
     @property
     def scene_toml(self) -> str: ...
     def reset(self) -> None: ...
