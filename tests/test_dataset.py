@@ -372,6 +372,53 @@ def test_validate_catches_a_corrupted_shard_and_a_stray_file(tmp_path: Path) -> 
     assert validate(tmp_path / "nowhere")[0].startswith("no _manifest.json")
 
 
+def _edit_manifest(folder: Path, edit: Any) -> None:
+    manifest = json.loads((folder / "_manifest.json").read_text())
+    edit(manifest)
+    (folder / "_manifest.json").write_text(json.dumps(manifest))
+
+
+@pytest.mark.parametrize("name", ["../outside.parquet", "/etc/passwd", "shard-00001.parquet"])
+def test_a_manifest_naming_a_file_other_than_its_shard_is_refused(tmp_path: Path, name: str) -> None:
+    folder = tmp_path / "d"
+    make(folder)
+    (tmp_path / "outside.parquet").write_bytes((folder / "shard-00000.parquet").read_bytes())
+    _edit_manifest(folder, lambda m: m["shards"][0].update(file=name))
+    with pytest.raises(DatasetError, match=r"shard entry 0 of the manifest names .*shard-00000\.parquet"):
+        read_dataset(folder)
+    assert validate(folder)[0].startswith("shard entry 0 of the manifest names")
+
+
+def test_a_trajectory_listed_twice_is_refused_not_read_twice(tmp_path: Path) -> None:
+    folder = tmp_path / "d"
+    make(folder)
+    _edit_manifest(folder, lambda m: m["shards"].append(dict(m["shards"][1])))
+    with pytest.raises(DatasetError, match="both list trajectory 1; expected each trajectory once"):
+        read_dataset(folder)
+    assert "both list trajectory 1" in validate(folder)[0]
+
+
+def test_validate_reports_an_empty_or_incomplete_configuration(tmp_path: Path) -> None:
+    folder = tmp_path / "d"
+    make(folder)
+    _edit_manifest(folder, lambda m: m.update(configuration={}))
+    problems = validate(folder)
+    for key in ("scene_toml", "seed", "noise_m", "controller", "trajectories"):
+        assert f"configuration lacks {key!r}" in problems
+    _edit_manifest(folder, lambda m: m.update(configuration={**m["configuration"], "trajectories": []}))
+    assert "configuration lists no trajectories" in validate(folder)
+
+
+def test_read_dataset_verifies_checksums_unless_told_not_to(tmp_path: Path) -> None:
+    folder = tmp_path / "d"
+    make(folder)
+    intact = read_dataset(folder)
+    _edit_manifest(folder, lambda m: m["shards"][2].update(sha256="0" * 64))
+    with pytest.raises(DatasetError, match=r"does not match its manifest: shard-00002\.parquet: checksum"):
+        read_dataset(folder)
+    assert read_dataset(folder, verify=False).equals(intact)
+
+
 def test_info_summarises_every_column(tmp_path: Path) -> None:
     summary = make(tmp_path / "d")
     table = info(tmp_path / "d")

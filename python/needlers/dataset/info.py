@@ -8,7 +8,7 @@ from typing import Any
 
 import polars as pl
 
-from needlers.dataset.manifest import load_manifest, shard_records
+from needlers.dataset.manifest import configuration_problems, load_manifest, shard_records
 from needlers.dataset.read import read_dataset
 from needlers.dataset.schema import COLUMNS, SCHEMA_VERSION, schema_problems
 from needlers.dataset.shards import shard_files, shard_problem, temp_files
@@ -75,7 +75,7 @@ def validate(folder: str | os.PathLike[str]) -> list[str]:
         records = shard_records(manifest)
     except DatasetError as error:
         return [str(error)]
-    problems: list[str] = []
+    problems = configuration_problems(manifest)
     if manifest["schema_version"] != SCHEMA_VERSION:
         problems.append(f"schema version {manifest['schema_version']}, this package reads {SCHEMA_VERSION}")
     for record in records:
@@ -93,7 +93,13 @@ def validate(folder: str | os.PathLike[str]) -> list[str]:
     failed = {int(f["trajectory_id"]): str(f["error"]) for f in manifest["failures"]}
     problems.extend(f"trajectory {i} failed: {error}" for i, error in sorted(failed.items()))
     done = {r.trajectory_id for r in records}
-    wanted = [int(t["trajectory_id"]) for t in manifest["configuration"].get("trajectories", [])]
+    configured = manifest["configuration"] if isinstance(manifest["configuration"], dict) else {}
+    listed_trajectories = configured.get("trajectories")
+    wanted = [
+        t["trajectory_id"]
+        for t in (listed_trajectories if isinstance(listed_trajectories, list) else [])
+        if isinstance(t, dict) and isinstance(t.get("trajectory_id"), int)
+    ]
     unfinished = [i for i in wanted if i not in done and i not in failed]
     if unfinished:
         problems.append(f"{len(unfinished)} trajectories not generated yet (ids {unfinished[:10]}...)")

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from needlers.dataset.schema import SCHEMA_VERSION, columns_json
-from needlers.dataset.shards import ShardRecord
+from needlers.dataset.shards import ShardRecord, shard_name
 from needlers.errors import DatasetError
 
 MANIFEST_NAME = "_manifest.json"
@@ -42,6 +42,9 @@ class Configuration:
             "controller": self.controller,
             "trajectories": [dict(t) for t in self.trajectories],
         }
+
+
+_CONFIGURATION_KEYS = tuple(f.name for f in fields(Configuration))
 
 
 def new_manifest(configuration: Configuration, package_version: str) -> dict[str, Any]:
@@ -86,20 +89,59 @@ def load_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
 
 
 def shard_records(manifest: dict[str, Any]) -> list[ShardRecord]:
-    """The manifest's finished shards, sorted by trajectory id."""
-    try:
-        records = [
-            ShardRecord(
-                trajectory_id=int(s["trajectory_id"]),
-                file=str(s["file"]),
-                rows=int(s["rows"]),
-                sha256=str(s["sha256"]),
+    """The manifest's finished shards, sorted by trajectory id.
+
+    Every entry must name a shard file of the folder itself by its trajectory's name
+    (``shard-00042.parquet``: no path, so nothing outside the folder is ever read) and each trajectory may be
+    listed once; otherwise ``DatasetError`` names the entry.
+    """
+    entries = manifest["shards"]
+    if not isinstance(entries, list):
+        raise DatasetError(f"the manifest's shards must be a list, got {type(entries).__name__}")
+    records: list[ShardRecord] = []
+    seen: dict[int, int] = {}
+    for index, entry in enumerate(entries):
+        try:
+            record = ShardRecord(
+                trajectory_id=int(entry["trajectory_id"]),
+                file=str(entry["file"]),
+                rows=int(entry["rows"]),
+                sha256=str(entry["sha256"]),
             )
-            for s in manifest["shards"]
-        ]
-    except (KeyError, TypeError, ValueError) as error:
-        raise DatasetError(f"malformed shard entry in the manifest: {error}") from None
+        except (KeyError, TypeError, ValueError) as error:
+            raise DatasetError(f"malformed shard entry {index} in the manifest: {error!r}") from None
+        if record.file != shard_name(record.trajectory_id):
+            raise DatasetError(
+                f"shard entry {index} of the manifest names {record.file!r}; expected the file "
+                f"{shard_name(record.trajectory_id)!r} of trajectory {record.trajectory_id} "
+                "in the dataset folder"
+            )
+        if record.trajectory_id in seen:
+            raise DatasetError(
+                f"shard entries {seen[record.trajectory_id]} and {index} of the manifest both list "
+                f"trajectory {record.trajectory_id}; expected each trajectory once"
+            )
+        seen[record.trajectory_id] = index
+        records.append(record)
     return sorted(records, key=lambda r: r.trajectory_id)
+
+
+def configuration_problems(manifest: dict[str, Any]) -> list[str]:
+    """What is missing or malformed in the manifest's configuration (empty when it is complete)."""
+    stored = manifest.get("configuration")
+    if not isinstance(stored, dict):
+        return [f"configuration must be a table, got {type(stored).__name__}"]
+    problems = [f"configuration lacks {key!r}" for key in _CONFIGURATION_KEYS if key not in stored]
+    trajectories = stored.get("trajectories")
+    if "trajectories" in stored and not (isinstance(trajectories, list) and trajectories):
+        problems.append("configuration lists no trajectories")
+    elif isinstance(trajectories, list):
+        ids = [t.get("trajectory_id") if isinstance(t, dict) else None for t in trajectories]
+        if any(not isinstance(i, int) or isinstance(i, bool) for i in ids):
+            problems.append("configuration has a trajectory without an integer trajectory_id")
+        elif len(set(ids)) != len(ids):
+            problems.append("configuration lists a trajectory id twice")
+    return problems
 
 
 def configuration_differences(manifest: dict[str, Any], configuration: Configuration) -> list[str]:
@@ -120,6 +162,7 @@ __all__ = [
     "MANIFEST_NAME",
     "Configuration",
     "configuration_differences",
+    "configuration_problems",
     "load_manifest",
     "new_manifest",
     "shard_records",
