@@ -30,6 +30,7 @@ from needlers.dataset import (
     trajectory_seed,
     validate,
 )
+from needlers.dataset.lock import writer_lock
 from needlers.dataset.schema import polars_schema
 from needlers.errors import DatasetError, InvalidParameterError, SolverError
 from needlers.trajectories import Trajectory, training_grid
@@ -139,9 +140,10 @@ def test_rows_read_back_with_polars_and_pandas_with_the_documented_schema(tmp_pa
     assert frame["trajectory_id"].dtype == np.int32 and frame["step"].dtype == np.int32
     assert frame["punctured"].dtype == np.bool_ and frame["error_x_mm"].dtype == np.float64
     assert sorted(p.name for p in (tmp_path / "d").iterdir()) == [
+        ".needlers-lock",
         "_manifest.json",
         *(f"shard-{i:05d}.parquet" for i in range(4)),
-    ]  # nothing else, so Parquet readers of the folder see only shards
+    ]  # nothing else but hidden files, so Parquet readers of the folder see only shards
 
 
 def test_manifest_records_configuration_columns_and_checksums(tmp_path: Path) -> None:
@@ -417,6 +419,17 @@ def test_read_dataset_verifies_checksums_unless_told_not_to(tmp_path: Path) -> N
     with pytest.raises(DatasetError, match=r"does not match its manifest: shard-00002\.parquet: checksum"):
         read_dataset(folder)
     assert read_dataset(folder, verify=False).equals(intact)
+
+
+def test_a_second_writer_is_refused_while_the_first_holds_the_folder(tmp_path: Path) -> None:
+    folder = tmp_path / "d"
+    folder.mkdir()
+    with writer_lock(folder):  # what a running `generate` holds
+        with pytest.raises(DatasetError, match=rf"is being written by another process \(pid {os.getpid()}\)"):
+            make(folder)
+        assert not (folder / "_manifest.json").exists()
+    summary = make(folder)  # released with the block (or with the process, however it ends)
+    assert summary.generated == len(small_set()) and validate(folder) == []
 
 
 def test_info_summarises_every_column(tmp_path: Path) -> None:

@@ -30,6 +30,7 @@ from rich.progress import (
 
 from needlers import __version__
 from needlers._pool import as_finished
+from needlers.dataset.lock import LOCK_NAME, writer_lock
 from needlers.dataset.manifest import (
     MANIFEST_NAME,
     Configuration,
@@ -167,16 +168,13 @@ def _remove_dataset_files(folder: Path) -> None:
 
 
 def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool) -> dict[int, ShardRecord]:
-    """Create or check the folder; return the intact shards to keep, by trajectory id."""
-    if folder.exists() and not folder.is_dir():
-        raise DatasetError(f"{str(folder)!r} exists and is not a folder")
-    folder.mkdir(parents=True, exist_ok=True)
+    """Check the (existing, locked) folder; return the intact shards to keep, by trajectory id."""
     hint = "pass overwrite=True (CLI: --overwrite) to replace it"
     if overwrite:
         _remove_dataset_files(folder)
         return {}
     if not (folder / MANIFEST_NAME).exists():
-        if any(folder.iterdir()):
+        if any(p.name != LOCK_NAME for p in folder.iterdir()):
             raise DatasetError(f"{str(folder)!r} is not empty and has no {MANIFEST_NAME}; {hint}")
         return {}
     manifest = load_manifest(folder)
@@ -296,6 +294,25 @@ def generate(
         controller=CONTROLLER,
         trajectories=tuple(t.to_dict() for t in chosen),
     )
+    if folder.exists() and not folder.is_dir():
+        raise DatasetError(f"{str(folder)!r} exists and is not a folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    with writer_lock(folder):
+        return _generate_locked(folder, chosen, configuration, runner, workers, overwrite, progress, started)
+
+
+def _generate_locked(
+    folder: Path,
+    chosen: Sequence[Trajectory],
+    configuration: Configuration,
+    runner: Runner,
+    workers: int,
+    overwrite: bool,
+    progress: bool,
+    started: float,
+) -> GenerateSummary:
+    """The body of :func:`generate`, run while this process holds the folder's writer lock."""
+    scene_text, noise_m, seed = configuration.scene_toml, configuration.noise_m, configuration.seed
     shards = _prepare_folder(folder, configuration, overwrite)
     failures: dict[int, str] = {}
     manifest = new_manifest(configuration, __version__)
