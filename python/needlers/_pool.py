@@ -1,12 +1,17 @@
 """The process pool behind ``generate``, ``evaluate`` and DAgger: one function over many tasks.
 
 Workers are started with the ``spawn`` method (safe with the native core's threads); ``workers=1`` runs
-inline.
+inline. On Linux each worker asks the kernel for SIGTERM when its parent dies, so a killed ``generate`` or
+``evaluate`` (even ``kill -9``) does not leave workers running and writing.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
+import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -18,6 +23,18 @@ __all__ = ["as_finished"]
 
 T = TypeVar("T")
 R = TypeVar("R")
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: SIGTERM this process when its parent exits (Linux; elsewhere nothing)."""
+    if not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != parent_pid:  # the parent died before the request took effect
+        os._exit(1)
 
 
 def as_finished(function: Callable[[T], R], tasks: Sequence[T], workers: int, *, on_loss: str) -> Iterator[R]:
@@ -32,7 +49,12 @@ def as_finished(function: Callable[[T], R], tasks: Sequence[T], workers: int, *,
             yield function(task)
         return
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context)
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(tasks)),
+        mp_context=context,
+        initializer=_die_with_parent,
+        initargs=(os.getpid(),),
+    )
     try:
         futures: list[Future[R]] = [pool.submit(function, task) for task in tasks]
         for future in as_completed(futures):
