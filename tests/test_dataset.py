@@ -432,6 +432,20 @@ def test_a_second_writer_is_refused_while_the_first_holds_the_folder(tmp_path: P
     assert summary.generated == len(small_set()) and validate(folder) == []
 
 
+def test_overwrite_removes_only_what_the_manifest_lists(tmp_path: Path) -> None:
+    folder = tmp_path / "d"
+    make(folder)
+    (folder / "notes.txt").write_text("mine")
+    make(folder, seed=9, overwrite=True)
+    assert (folder / "notes.txt").read_text() == "mine" and validate(folder) == []
+    user = tmp_path / "u"
+    user.mkdir()
+    (user / "shard-00000.parquet").write_text("a user's file, not a shard")
+    with pytest.raises(DatasetError, match=r"has no _manifest\.json: overwrite replaces only a needlers"):
+        make(user, overwrite=True)
+    assert (user / "shard-00000.parquet").read_text() == "a user's file, not a shard"
+
+
 def test_info_summarises_every_column(tmp_path: Path) -> None:
     summary = make(tmp_path / "d")
     table = info(tmp_path / "d")

@@ -163,7 +163,17 @@ def _run_trajectory(task: _Task) -> _Outcome:
 
 
 def _remove_dataset_files(folder: Path) -> None:
-    for path in [*shard_files(folder), *temp_files(folder), folder / MANIFEST_NAME]:
+    """What ``overwrite`` removes: the manifest, the shards it lists and this package's temporary files;
+    nothing else, and nothing from a folder that is not a dataset."""
+    if not (folder / MANIFEST_NAME).exists():
+        if any(p.name != LOCK_NAME for p in folder.iterdir()):
+            raise DatasetError(
+                f"{str(folder)!r} is not empty and has no {MANIFEST_NAME}: overwrite replaces only a "
+                "needlers dataset; expected an empty folder, a new one or a dataset folder"
+            )
+        return
+    listed = [folder / r.file for r in shard_records(load_manifest(folder))]
+    for path in [*listed, *temp_files(folder), folder / MANIFEST_NAME]:
         path.unlink(missing_ok=True)
 
 
