@@ -446,6 +446,21 @@ def test_overwrite_removes_only_what_the_manifest_lists(tmp_path: Path) -> None:
     assert (user / "shard-00000.parquet").read_text() == "a user's file, not a shard"
 
 
+def test_a_finished_shard_missing_from_the_manifest_is_adopted_not_redone(tmp_path: Path) -> None:
+    # A parent killed between a worker's rename and its own manifest update leaves such a shard.
+    folder = tmp_path / "d"
+    make(folder)
+    before = shard_state(folder)
+    _edit_manifest(folder, lambda m: m.update(shards=[s for s in m["shards"] if s["trajectory_id"] != 2]))
+    (folder / "shard-00003.parquet").write_bytes(b"not parquet")  # listed but damaged: redone
+    (folder / "shard-00007.parquet").write_bytes((folder / "shard-00001.parquet").read_bytes())  # a stray
+    summary = make(folder)
+    assert summary.reused == 3 and summary.generated == 1
+    after = shard_state(folder)
+    assert after["shard-00002.parquet"] == before["shard-00002.parquet"]  # same file, same checksum
+    assert not (folder / "shard-00007.parquet").exists() and validate(folder) == []
+
+
 def test_info_summarises_every_column(tmp_path: Path) -> None:
     summary = make(tmp_path / "d")
     table = info(tmp_path / "d")

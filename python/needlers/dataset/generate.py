@@ -41,7 +41,15 @@ from needlers.dataset.manifest import (
     write_manifest,
 )
 from needlers.dataset.schema import conform
-from needlers.dataset.shards import ShardRecord, shard_files, shard_problem, temp_files, write_shard
+from needlers.dataset.shards import (
+    SHARD_PATTERN,
+    ShardRecord,
+    recover_shard,
+    shard_files,
+    shard_problem,
+    temp_files,
+    write_shard,
+)
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.trajectories import Trajectory, training_grid
 
@@ -195,15 +203,27 @@ def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool)
             f"({', '.join(differences)} differ); {hint}"
         )
     wanted = {t["trajectory_id"] for t in configuration.trajectories}
+    listed = shard_records(manifest)
     keep = {
-        r.trajectory_id: r
-        for r in shard_records(manifest)
-        if r.trajectory_id in wanted and shard_problem(folder, r) is None
+        r.trajectory_id: r for r in listed if r.trajectory_id in wanted and shard_problem(folder, r) is None
     }
+    listed_ids = {r.trajectory_id for r in listed}
     kept_files = {r.file for r in keep.values()}
-    for path in [*shard_files(folder), *temp_files(folder)]:
-        if path.name not in kept_files:
+    for path in shard_files(folder):
+        if path.name in kept_files:
+            continue
+        match = SHARD_PATTERN.match(path.name)
+        trajectory_id = int(match.group(1)) if match else -1
+        adopted = None
+        if trajectory_id in wanted and trajectory_id not in listed_ids:
+            # Finished after the last manifest update (its parent was killed in between): adopt it.
+            adopted = recover_shard(folder, path.name, trajectory_id)
+        if adopted is None:
             path.unlink()
+        else:
+            keep[trajectory_id] = adopted
+    for path in temp_files(folder):
+        path.unlink()
     return keep
 
 

@@ -15,6 +15,8 @@ from pathlib import Path
 import polars as pl
 import pyarrow.parquet as pq
 
+from needlers.dataset.schema import schema_problems
+
 SHARD_PATTERN = re.compile(r"^shard-(\d{5,})\.parquet$")
 TEMP_SUFFIX = ".tmp"
 _CHUNK_BYTES = 1 << 20
@@ -75,6 +77,24 @@ def write_shard(folder: Path, trajectory_id: int, frame: pl.DataFrame) -> ShardR
     finally:
         temporary.unlink(missing_ok=True)
     return ShardRecord(trajectory_id=trajectory_id, file=final.name, rows=frame.height, sha256=checksum)
+
+
+def recover_shard(folder: Path, name: str, trajectory_id: int) -> ShardRecord | None:
+    """The record of a finished shard the manifest does not list yet (its writer's parent was killed
+    between the rename and the manifest update), or ``None`` when the file is not such a shard.
+
+    A shard file only ever appears complete (written under a temporary name, then renamed), so it is
+    adopted when it reads as Parquet with the dataset schema and holds rows of ``trajectory_id`` only.
+    """
+    path = folder / name
+    try:
+        frame = pl.read_parquet(path)
+    except Exception:  # pyarrow and polars raise several types for damaged files
+        return None
+    ids = frame["trajectory_id"].unique().to_list() if "trajectory_id" in frame.columns else []
+    if frame.height == 0 or schema_problems(frame.schema) or ids != [trajectory_id]:
+        return None
+    return ShardRecord(trajectory_id=trajectory_id, file=name, rows=frame.height, sha256=sha256_file(path))
 
 
 def shard_problem(folder: Path, record: ShardRecord) -> str | None:
