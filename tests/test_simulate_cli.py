@@ -194,3 +194,26 @@ def test_a_failing_simulation_keeps_the_steps_made_so_far(
     assert pl.read_parquet(out / "log.parquet").height == 25
     summary = json.loads((out / "summary.json").read_text())
     assert summary["error"].startswith("DivergenceError") and summary["steps_completed"] == 25
+
+
+def test_ctrl_c_leaves_the_steps_so_far_and_a_summary_marked_interrupted(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    original = Simulator.step_inverse
+    calls = [0]
+
+    def step_then_interrupt(self: Simulator, target_m: Any, ahead_m: Any = None) -> Any:
+        calls[0] += 1
+        if calls[0] > 12:
+            raise KeyboardInterrupt
+        return original(self, target_m, ahead_m)
+
+    monkeypatch.setattr(Simulator, "step_inverse", step_then_interrupt)
+    out = tmp_path / "interrupted"
+    result = simulate(tmp_path, "--end-mm", *END_MM, "--out", str(out))
+    assert result.exit_code == 130 and "interrupted (Ctrl-C)" in result.output
+    assert "Traceback" not in result.output
+    assert pl.read_parquet(out / "log.parquet").height == 12
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["steps_completed"] == 12
+    assert (out / "scene.toml").is_file()

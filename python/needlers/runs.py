@@ -424,9 +424,10 @@ def _none_if_nan(value: Any) -> float | None:
 
 
 def _write_partial(
-    folder: Path, log: RunLog, scene_text: str, settings: dict[str, Any], error: Exception
+    folder: Path, log: RunLog, scene_text: str, settings: dict[str, Any], error: BaseException
 ) -> None:
-    """What a failed run leaves: the rows made before the failure, the scene and a summary naming it."""
+    """What a failed or interrupted run leaves: the rows made before it stopped, the scene and a summary
+    naming why (``interrupted`` true for Ctrl-C)."""
     frame = log.frame()
     frame.write_parquet(folder / "log.parquet")
     (folder / "scene.toml").write_text(scene_text, encoding="utf-8")
@@ -436,6 +437,7 @@ def _write_partial(
         "out": str(folder),
         "mode": "closed_loop" if log.closed_loop else "open_loop",
         "error": f"{type(error).__name__}: {error}",
+        "interrupted": isinstance(error, KeyboardInterrupt),
         "steps_completed": frame.height,
         "settings": settings,
         "needlers_version": __version__,
@@ -471,7 +473,8 @@ def simulate(
     :class:`~needlers.errors.SceneMismatchError` unless ``allow_scene_mismatch`` (``scene_label`` names the
     run's scene in that message). When the simulation itself fails (e.g. a
     :class:`~needlers.errors.DivergenceError`), the folder still receives the steps made so far
-    (``log.parquet``, ``scene.toml``, ``summary.json`` with the error) and the error is raised again.
+    (``log.parquet``, ``scene.toml``, ``summary.json`` with the error) and the error is raised again; an
+    interruption (``KeyboardInterrupt``, Ctrl-C) leaves the same, its summary marked ``interrupted``.
     """
     started = time.perf_counter()
     noise = _finite("noise_mm", noise_mm)
@@ -550,6 +553,9 @@ def simulate(
         raise type(error)(
             f"{error} (the {len(log.rows)} steps before it are in {folder / 'log.parquet'})"
         ) from None
+    except KeyboardInterrupt as interrupt:
+        _write_partial(folder, log, scene_text, settings, interrupt)
+        raise
 
     frame = log.frame()
     final_tip = log.final_tip_m if log.final_tip_m is not None else probe.tip_position_m

@@ -1,6 +1,6 @@
 """How every command reports an expected failure (bad input, a failed simulation, an unreadable file): one
-line on stderr and exit code 1, without a traceback; and a needlers warning: ``warning: <message>`` on
-stderr, as it is raised."""
+line on stderr and exit code 1, without a traceback; an interruption (Ctrl-C): one line and exit code 130;
+and a needlers warning: ``warning: <message>`` on stderr, as it is raised."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ from needlers.errors import NeedlersError, NeedlersWarning
 @contextmanager
 def exit_on_error(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
     """Turns a :class:`NeedlersError` or :class:`OSError` raised in the block into ``error: <message>`` and
-    exit code 1; ``cleanup`` runs first (for example to stop a progress display). A
+    exit code 1, and Ctrl-C into one line and exit code 130; ``cleanup`` runs first (for example to stop a
+    progress display). A
     :class:`NeedlersWarning` in the block is printed as ``warning: <message>``."""
     try:
         with warnings.catch_warnings():
@@ -44,3 +45,12 @@ def exit_on_error(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
             cleanup()
         typer.echo(f"error: {error}", err=True)
         raise typer.Exit(code=1) from None
+    except KeyboardInterrupt:
+        if cleanup is not None:
+            cleanup()
+        typer.echo(
+            "error: interrupted (Ctrl-C); what was finished is kept: a run folder holds the steps so far, "
+            "a dataset or evaluation resumes when the command is run again",
+            err=True,
+        )
+        raise typer.Exit(code=130) from None
