@@ -295,6 +295,16 @@ def test_bare_names_go_under_datasets(tmp_path: Path, monkeypatch: pytest.Monkey
     assert (tmp_path / "datasets" / "tiny" / "_manifest.json").is_file()
 
 
+@pytest.mark.parametrize("name", ["../../x", "/tmp/x", "", ".", "..", ".hidden", "a/b"])
+def test_a_name_cannot_leave_datasets(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InvalidParameterError, match=r"`name` .* is not a dataset name"):
+        make(name)  # type: ignore[arg-type]
+    assert list(tmp_path.iterdir()) == []
+    result = CliRunner().invoke(app, ["generate", name])
+    assert result.exit_code == 1 and "is not a dataset name" in result.output, result.output
+
+
 @pytest.mark.parametrize(
     ("kwargs", "pattern"),
     [

@@ -10,7 +10,7 @@ import typer
 
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP
-from needlers.dataset.generate import default_trajectories, resolve_scene_toml
+from needlers.dataset.generate import dataset_folder, default_trajectories, resolve_scene_toml
 from needlers.dataset.generate import generate as run_generate
 from needlers.simulation import read_scene_file
 
@@ -64,7 +64,7 @@ def generate(
                 counts=counts,
             )
         summary = run_generate(
-            out if out is not None else Path("datasets") / name,
+            out if out is not None else dataset_folder(name),
             trajectories=trajectories,
             noise_m=noise_mm * 1e-3,
             seed=seed,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
@@ -83,13 +84,24 @@ class GenerateSummary:
     wall_time_s: float
 
 
+_DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
 def dataset_folder(name_or_folder: str | os.PathLike[str]) -> Path:
-    """A bare name (no path separator) means ``datasets/<name>``; anything else is a folder path."""
-    text = os.fspath(name_or_folder)
-    if not text:
-        raise InvalidParameterError("`name_or_folder` must be a dataset name or folder, got ''")
-    is_bare = not isinstance(name_or_folder, os.PathLike) and os.sep not in text and "/" not in text
-    return DATASETS_DIR / text if is_bare and text not in (".", "..") else Path(text)
+    """A name (a ``str``) means ``datasets/<name>``; a path (``os.PathLike``) is the folder itself.
+
+    A name is letters, digits, ``.``, ``_`` and ``-``, not starting with ``.``: it cannot leave
+    ``datasets/`` (``../x``, an absolute path or ``""`` are refused, naming ``name``); pass a ``Path`` (CLI:
+    ``--out``) for a folder anywhere else.
+    """
+    if isinstance(name_or_folder, os.PathLike):
+        return Path(name_or_folder)
+    if not isinstance(name_or_folder, str) or not _DATASET_NAME.fullmatch(name_or_folder):
+        raise InvalidParameterError(
+            f"`name` {name_or_folder!r} is not a dataset name: expected letters, digits, '.', '_' or '-', "
+            "not starting with '.', for a folder under datasets/ (a path, CLI --out, for a folder elsewhere)"
+        )
+    return DATASETS_DIR / name_or_folder
 
 
 def trajectory_seed(seed: int, trajectory_id: int) -> int:
@@ -301,7 +313,8 @@ def generate(
 ) -> GenerateSummary:
     """Simulate every trajectory and write its rows as a Parquet shard in the dataset folder.
 
-    ``name_or_folder``: a bare name means ``datasets/<name>``. ``trajectories`` defaults to the training
+    ``name_or_folder``: a name (``str``) means ``datasets/<name>``, a path the folder itself
+    (:func:`dataset_folder`). ``trajectories`` defaults to the training
     grid of the scene's ``[trajectory]`` section. ``noise_m`` is the half-width [m] of the uniform noise
     on the target per axis and step; ``seed`` the base seed; ``scene_toml`` overrides the built-in scene.
     Rerunning with the same configuration keeps intact shards and redoes missing or damaged ones; a
