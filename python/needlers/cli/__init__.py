@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from needlers import __version__
+from needlers.cli import _errors
 from needlers.cli.convergence import convergence
 from needlers.cli.dataset import app as dataset_app
 from needlers.cli.evaluate import evaluate
@@ -45,8 +46,13 @@ def _root(
         bool,
         typer.Option("--version", callback=_show_version, is_eager=True, help="Print the version and exit."),
     ] = False,
+    debug: Annotated[
+        bool,
+        typer.Option("--debug", help="Show the traceback of any error instead of a one-line message."),
+    ] = False,
 ) -> None:
     """Finite-element robotic needle steering in soft tissue."""
+    _errors.debug = debug
 
 
 def main() -> None:

@@ -1,6 +1,7 @@
 """How every command reports an expected failure (bad input, a failed simulation, an unreadable file): one
-line on stderr and exit code 1, without a traceback; an interruption (Ctrl-C): one line and exit code 130;
-and a needlers warning: ``warning: <message>`` on stderr, as it is raised."""
+line on stderr and exit code 1, without a traceback; an unexpected exception (a bug) the same, naming it and
+pointing at ``--debug``, which raises every error with its traceback; an interruption (Ctrl-C): one line and
+exit code 130; and a needlers warning: ``warning: <message>`` on stderr, as it is raised."""
 
 from __future__ import annotations
 
@@ -12,6 +13,9 @@ from typing import Any, TextIO
 import typer
 
 from needlers.errors import NeedlersError, NeedlersWarning
+
+# Set by ``needlers --debug``: errors are raised with their traceback instead of reported in one line.
+debug = False
 
 
 @contextmanager
@@ -43,6 +47,8 @@ def exit_on_error(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
     except (NeedlersError, OSError) as error:
         if cleanup is not None:
             cleanup()
+        if debug:
+            raise
         typer.echo(f"error: {error}", err=True)
         raise typer.Exit(code=1) from None
     except KeyboardInterrupt:
@@ -54,3 +60,15 @@ def exit_on_error(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
             err=True,
         )
         raise typer.Exit(code=130) from None
+    except Exception as error:
+        if cleanup is not None:
+            cleanup()
+        if debug:
+            raise
+        typer.echo(
+            f"error: internal error ({type(error).__name__}: {error}); this is a bug in needlers: please "
+            "report it with the output of the same command run as `needlers --debug ...`, which shows the "
+            "traceback",
+            err=True,
+        )
+        raise typer.Exit(code=1) from None
