@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from needlers.metrics import aligned_errors
 
-__all__ = ["plot_example_paths", "plot_rmse_distributions", "plot_tip_path"]
+__all__ = ["plot_example_paths", "plot_rmse_distributions", "plot_tip_path", "tip_path_figure"]
 
 _CONTROLLER_ORDER = ("inverse", "elm")
 _COLOURS = {"target": "black", "inverse": "tab:blue", "elm": "tab:orange", "tip": "tab:blue"}
@@ -29,8 +29,25 @@ def _path_views(axes: Sequence[Axes], frame: pl.DataFrame, prefix: str, colour: 
         )
 
 
+# Smallest lateral span (mm) of a path view: a straight run's round-off (1e-12 mm) would otherwise be drawn
+# across the whole axis, looking like millimetres of drift.
+MIN_LATERAL_SPAN_MM = 2.0
+# Smallest span (um) of the tip-error axis.
+MIN_ERROR_SPAN_UM = 10.0
+
+
+def _at_least(limits: tuple[float, float], span: float) -> tuple[float, float]:
+    """``limits`` widened symmetrically about their centre to at least ``span``."""
+    low, high = sorted(limits)
+    if high - low >= span:
+        return low, high
+    centre = 0.5 * (low + high)
+    return centre - 0.5 * span, centre + 0.5 * span
+
+
 def _style_views(axes: Sequence[Axes]) -> None:
     for ax, lateral in zip(axes, "xy", strict=True):
+        ax.set_xlim(_at_least(ax.get_xlim(), MIN_LATERAL_SPAN_MM))
         ax.set_xlabel(f"{lateral} (mm)")
         ax.set_ylabel("depth z (mm)")
         ax.invert_yaxis()
@@ -47,7 +64,16 @@ def plot_tip_path(
 ) -> None:
     """Tip (and, closed loop, clean target) in x-z and y-z views, plus tip error (um) versus depth (mm);
     for an open-loop run the third panel shows the tip and shaft forces versus depth. ``final_tips``: the
-    state after the last step (see :func:`needlers.metrics.aligned_errors`)."""
+    state after the last step (see :func:`needlers.metrics.aligned_errors`). The lateral axes span at least
+    :data:`MIN_LATERAL_SPAN_MM`; the error axis is scaled to the punctured steps (the contact phase before
+    puncture, whose error is the dimple, runs off it), at least :data:`MIN_ERROR_SPAN_UM`."""
+    tip_path_figure(log, closed_loop=closed_loop, final_tips=final_tips).savefig(Path(path), dpi=110)
+
+
+def tip_path_figure(
+    log: pl.DataFrame, *, closed_loop: bool = True, final_tips: pl.DataFrame | None = None
+) -> Figure:
+    """The figure :func:`plot_tip_path` saves."""
     figure = Figure(figsize=(13, 4.2), layout="constrained")
     axes = figure.subplots(1, 3)
     views = axes[:2]
@@ -66,6 +92,9 @@ def plot_tip_path(
         third.plot(
             inside["depth_mm"], inside["error_um"], color=_COLOURS["tip"], linewidth=1.0, label="punctured"
         )
+        if inside.height:
+            top = float(inside["error_um"].to_numpy().max()) * 1.1
+            third.set_ylim(0.0, max(top, MIN_ERROR_SPAN_UM))
         third.set_ylabel("tip error (um)")
         third.set_title("tip-to-target distance")
     else:
@@ -76,7 +105,7 @@ def plot_tip_path(
     third.set_xlabel("tip depth z (mm)")
     third.grid(True, alpha=0.3)
     third.legend(loc="best", fontsize="small")
-    figure.savefig(Path(path), dpi=110)
+    return figure
 
 
 def plot_rmse_distributions(metrics: pl.DataFrame, path: str | Path) -> None:
