@@ -60,6 +60,8 @@ def exit_on_error(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
             err=True,
         )
         raise typer.Exit(code=130) from None
+    except (typer.Exit, typer.Abort, typer.TyperException):
+        raise  # the command line's own exits and usage errors (a bad option value names its flag)
     except Exception as error:
         if cleanup is not None:
             cleanup()
