@@ -27,13 +27,14 @@ from typing import Any, Literal
 import numpy as np
 import polars as pl
 
+from needlers._arrays import FloatArray
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory
 
-__all__ = ["ElmController", "run_insertion", "steps_for"]
+__all__ = ["ElmController", "run_insertion", "step_targets", "steps_for"]
 
 _MM = 1e3
 
@@ -52,6 +53,15 @@ class ElmController:
 def steps_for(trajectory: Trajectory, sim: Simulator) -> int:
     """Control steps of an insertion: until the target reaches the trajectory's end."""
     return int(np.ceil(trajectory.length_m / (sim.insertion_speed_m_s * sim.dt_s) - 1e-9))
+
+
+def step_targets(trajectory: Trajectory, sim: Simulator, k: int) -> tuple[FloatArray, FloatArray]:
+    """The clean target of step ``k`` (the path point reached at the step's end, ``(k + 1) dt``, at the
+    insertion speed) and the look-ahead point :attr:`Simulator.lookahead_m` further along the path [m]."""
+    speed, dt = sim.insertion_speed_m_s, sim.dt_s
+    clean = trajectory.target_at((k + 1) * dt, speed)
+    travelled = min((k + 1) * dt * speed, trajectory.length_m)
+    return clean, trajectory.point_beyond(travelled + sim.lookahead_m)
 
 
 def run_insertion(
@@ -87,21 +97,19 @@ def run_insertion(
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
     rng = np.random.default_rng(seed)
     total = steps_for(trajectory, sim)
-    speed, dt, lookahead = sim.insertion_speed_m_s, sim.dt_s, sim.lookahead_m
+    dt = sim.dt_s
     columns: dict[str, list[Any]] = {c.name: [] for c in COLUMNS}
     for k in range(total):
-        clean = trajectory.target_at((k + 1) * dt, speed)
+        # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
+        # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
+        # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
+        clean, ahead = step_targets(trajectory, sim, k)
         noise = rng.uniform(-noise_m, noise_m, 3) if noise_m > 0 else np.zeros(3)
         target = clean + noise
         effector = sim.base_position_m
         tip = sim.tip_position_m
         punctured = sim.punctured
         error = target - tip
-        # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
-        # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
-        # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
-        travelled = min((k + 1) * dt * speed, trajectory.length_m)
-        ahead = trajectory.point_beyond(travelled + lookahead)
         if controller == "inverse":
             report, command = sim.step_inverse(target, ahead)
             displacement = command.displacement_m
