@@ -31,6 +31,7 @@ from needlers._arrays import FloatArray
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
+from needlers.paths import PathLimits, check_path
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory
 
@@ -79,7 +80,8 @@ def run_insertion(
 
     ``on_step(k, total)`` is called after every step (for progress bars); ``on_report(sim, report, row)``
     too, with the simulator, the step's report (forces, timings, state after the step) and the row just
-    logged. Simulation failures raise :class:`~needlers.errors.SolverError` or
+    logged. A user path (kind ``"path"``) is first checked against the scene
+    (:func:`needlers.paths.check_path`). Simulation failures raise :class:`~needlers.errors.SolverError` or
     :class:`~needlers.errors.DivergenceError` naming the step. ``teacher_labels`` (ELM controller only):
     the rows' ``command_*``, ``command_status`` and ``command_time_s`` are the inverse controller's at the
     visited state instead of the executed ELM command.
@@ -93,6 +95,8 @@ def run_insertion(
             "`teacher_labels` labels an ELM rollout; the inverse controller is the teacher"
         )
     sim = Simulator(scene_toml)
+    if trajectory.kind == "path":
+        check_path(trajectory, PathLimits.from_scene(sim))
     start = trajectory.point(0.0)
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
     rng = np.random.default_rng(seed)

@@ -450,7 +450,7 @@ def simulate(
     *,
     controller: str = "inverse",
     model_path: str | Path | None = None,
-    trajectory: str = "straight",
+    trajectory: str | Trajectory = "straight",
     end_mm: Sequence[float] = (0.0, 0.0, 110.0),
     amplitude_mm: float = 10.0,
     axis: str = "x",
@@ -467,6 +467,10 @@ def simulate(
     allow_scene_mismatch: bool = False,
 ) -> RunSummary:
     """Run one simulation (closed loop, or open loop when ``open_loop`` names a mode) and write its folder.
+
+    ``trajectory`` is a kind (``"straight"``, ``"curved"``: built from ``end_mm``, ``amplitude_mm`` and
+    ``axis`` by :func:`trajectory_from_mm`) or a :class:`~needlers.trajectories.Trajectory` run as it is
+    (for example a user path, :func:`needlers.paths.read_path`).
 
     Inputs are checked before anything is simulated or written; errors are
     :class:`~needlers.errors.NeedlersError` naming the parameter; an ELM trained on another scene is a
@@ -491,7 +495,11 @@ def simulate(
     settings: dict[str, Any] = {"scene_overrides": scene_toml, "snapshots_every": snapshots}
     log = RunLog(closed_loop=open_loop is None)
     if open_loop is None:
-        chosen = trajectory_from_mm(trajectory, end_mm, amplitude_mm=amplitude_mm, axis=axis)
+        chosen = (
+            trajectory
+            if isinstance(trajectory, Trajectory)
+            else trajectory_from_mm(trajectory, end_mm, amplitude_mm=amplitude_mm, axis=axis)
+        )
         if controller == "elm" and model_path is None:
             model_path = pretrained_model_path()
         steering = load_controller(

@@ -7,6 +7,9 @@ the entry point (the remote centre of motion) is the origin.
 - A curved trajectory is a straight one plus a sine overlay along the world ``x`` or ``y`` axis,
   ``P(u) = start + u d + A sin(pi u / S) axis`` for the line parameter ``u`` in ``[0, S]`` (``d`` the unit
   direction, ``S`` the straight length), so it starts and ends on the straight line.
+- A user path (kind ``"path"``) is the natural cubic spline through given points
+  (:class:`needlers.splines.NaturalCubicSpline`, parameter ``u`` its chord length); :mod:`needlers.paths`
+  reads them from arrays or files and checks them against a scene's foam and needle.
 
 Positions along a trajectory are addressed by arc length ``s`` in ``[0, length_m]``; the target advances
 along the path at the insertion speed and then stays at the end (:meth:`Trajectory.target_at`).
@@ -24,22 +27,27 @@ import numpy as np
 import numpy.typing as npt
 
 from needlers.errors import InvalidParameterError
+from needlers.splines import NaturalCubicSpline
 
 FloatArray = npt.NDArray[np.float64]
-Kind = Literal["straight", "curved"]
+Kind = Literal["straight", "curved", "path"]
 Axis = Literal["x", "y"]
 Vector3 = tuple[float, float, float]
 
-# Foam block of the default scene: x, y in [-0.05, 0.05] m, z in [0, 0.14] m.
+# Foam block of the default scene: x, y in [-0.05, 0.05] m, z in [0, 0.14] m. Straight and curved
+# trajectories are checked against it when built; user paths against their scene (needlers.paths).
 FOAM_HALF_WIDTH_M = 0.05
 FOAM_DEPTH_M = 0.14
 
 # Samples of the line parameter used to tabulate arc length (curved paths only); the trapezoid rule on a
 # smooth integrand is accurate to ~1e-10 of the length at this resolution.
 _ARC_SAMPLES = 4097
+# Samples per spline segment of a user path's arc-length table (knots included): its trapezoid rule is
+# accurate to ~1e-8 of a segment's length for the curvatures a needle allows (needlers.paths).
+_SEGMENT_SAMPLES = 256
 _MIN_LENGTH_M = 1e-9
 _AXES: dict[str, int] = {"x": 0, "y": 1}
-_DICT_KEYS = {"trajectory_id", "kind", "start_m", "end_m", "amplitude_m", "axis"}
+_DICT_KEYS = {"trajectory_id", "kind", "start_m", "end_m", "amplitude_m", "axis", "points_m"}
 
 
 def _vector(name: str, value: Any) -> Vector3:
@@ -93,9 +101,11 @@ def _trajectory_id(value: Any) -> int:
 class Trajectory:
     """A reference path for the needle tip.
 
-    ``start_m`` and ``end_m`` are the end points [m]; ``kind`` is ``"straight"`` or ``"curved"``; curved
-    paths add ``amplitude_m * sin(pi u / S)`` along ``axis`` (``"x"`` or ``"y"``). Build them with
-    :func:`straight` and :func:`curved`; the constructor validates every field.
+    ``start_m`` and ``end_m`` are the end points [m]; ``kind`` is ``"straight"``, ``"curved"`` or
+    ``"path"``; curved paths add ``amplitude_m * sin(pi u / S)`` along ``axis`` (``"x"`` or ``"y"``); a
+    user path is the spline through ``points_m`` (its first and last points are ``start_m`` and ``end_m``).
+    Build them with :func:`straight`, :func:`curved` and :func:`needlers.paths.path`; the constructor
+    validates every field.
     """
 
     start_m: Vector3
@@ -104,6 +114,7 @@ class Trajectory:
     trajectory_id: int = 0
     amplitude_m: float = 0.0
     axis: Axis | None = None
+    points_m: tuple[Vector3, ...] | None = None
 
     def __post_init__(self) -> None:
         start = _vector("start_m", self.start_m)
@@ -111,6 +122,13 @@ class Trajectory:
         object.__setattr__(self, "start_m", start)
         object.__setattr__(self, "end_m", end)
         object.__setattr__(self, "trajectory_id", _trajectory_id(self.trajectory_id))
+        if self.kind == "path":
+            self._check_path_points()
+            return
+        if self.points_m is not None:
+            raise InvalidParameterError(
+                f"a {self.kind} trajectory takes no `points_m`, got {self.points_m!r}"
+            )
         _check_inside("start_m", start, allow_top=True)
         _check_inside("end_m", end, allow_top=False)
         chord = math.dist(start, end)
@@ -135,7 +153,36 @@ class Trajectory:
                     "(x, y in [-0.05, 0.05] m)"
                 )
         else:
-            raise InvalidParameterError(f"`kind` must be 'straight' or 'curved', got {self.kind!r}")
+            raise InvalidParameterError(f"`kind` must be 'straight', 'curved' or 'path', got {self.kind!r}")
+
+    def _check_path_points(self) -> None:
+        if self.axis is not None or self.amplitude_m != 0.0:
+            raise InvalidParameterError(
+                "a path takes no `axis` or `amplitude_m`, got "
+                f"axis={self.axis!r}, amplitude_m={self.amplitude_m!r}"
+            )
+        if self.points_m is None:
+            raise InvalidParameterError("a path needs its `points_m` (N >= 2 points, m)")
+        try:
+            points = np.asarray(self.points_m, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"`points_m` must be N >= 2 points of 3 real numbers [m], got {self.points_m!r}"
+            ) from None
+        if points.ndim != 2 or points.shape[0] < 2 or points.shape[1] != 3:
+            raise InvalidParameterError(f"`points_m` must have shape (N >= 2, 3) [m], got {points.shape}")
+        stored = tuple((float(x), float(y), float(z)) for x, y, z in points)
+        object.__setattr__(self, "points_m", stored)
+        if stored[0] != self.start_m or stored[-1] != self.end_m:
+            raise InvalidParameterError(
+                f"a path's `start_m` and `end_m` must be its first and last points, got {self.start_m} "
+                f"and {self.end_m} for points from {stored[0]} to {stored[-1]}"
+            )
+        _ = self._spline  # validates the points (finite, consecutive ones distinct)
+
+    @cached_property
+    def _spline(self) -> NaturalCubicSpline:
+        return NaturalCubicSpline(np.asarray(self.points_m, dtype=np.float64))
 
     @property
     def chord_length_m(self) -> float:
@@ -145,6 +192,14 @@ class Trajectory:
     @cached_property
     def _arc_table(self) -> tuple[FloatArray, FloatArray]:
         """Line parameter ``u`` samples and the arc length reached at each."""
+        if self.kind == "path":
+            knots = self._spline.knots
+            fractions = np.linspace(0.0, 1.0, _SEGMENT_SAMPLES, endpoint=False)
+            inner = (knots[:-1, None] + np.diff(knots)[:, None] * fractions[None, :]).ravel()
+            u_path = np.concatenate((inner, knots[-1:]))
+            speed_path = np.linalg.norm(self._spline.evaluate(u_path, 1), axis=1)
+            steps = 0.5 * (speed_path[1:] + speed_path[:-1]) * np.diff(u_path)
+            return u_path, np.concatenate(([0.0], np.cumsum(steps)))
         chord = self.chord_length_m
         u = np.linspace(0.0, chord, _ARC_SAMPLES if self.kind == "curved" else 2)
         if self.kind == "straight":
@@ -158,11 +213,20 @@ class Trajectory:
         return u, arc
 
     @property
+    def point_arc_lengths_m(self) -> FloatArray:
+        """Arc lengths [m] of a path's points (start and end for the other kinds)."""
+        u_table, arc_table = self._arc_table
+        knots = self._spline.knots if self.kind == "path" else u_table[[0, -1]]
+        return np.asarray(np.interp(knots, u_table, arc_table), dtype=np.float64)
+
+    @property
     def length_m(self) -> float:
         """Arc length of the path [m] (the chord length for a straight trajectory)."""
         return float(self._arc_table[1][-1])
 
     def _line_points(self, u: FloatArray) -> FloatArray:
+        if self.kind == "path":
+            return self._spline.evaluate(u)
         chord = self.chord_length_m
         start = np.asarray(self.start_m)
         direction = (np.asarray(self.end_m) - start) / chord
@@ -171,14 +235,44 @@ class Trajectory:
             points[:, _AXES[str(self.axis)]] += self.amplitude_m * np.sin(math.pi * u / chord)
         return points
 
-    def points(self, s_m: npt.ArrayLike) -> FloatArray:
-        """Points (N, 3) [m] at arc lengths ``s_m`` (N,), clamped to ``[0, length_m]``."""
+    def _parameters(self, s_m: npt.ArrayLike) -> FloatArray:
+        """Line parameters ``u`` at arc lengths ``s_m``, clamped to ``[0, length_m]``."""
         s = np.atleast_1d(np.asarray(s_m, dtype=np.float64))
         if s.ndim != 1 or not np.all(np.isfinite(s)):
             raise InvalidParameterError("`s_m` must be a finite scalar or 1-D array of arc lengths [m]")
         u_table, arc_table = self._arc_table
-        u = np.asarray(np.interp(np.clip(s, 0.0, arc_table[-1]), arc_table, u_table), dtype=np.float64)
-        return self._line_points(u)
+        return np.asarray(np.interp(np.clip(s, 0.0, arc_table[-1]), arc_table, u_table), dtype=np.float64)
+
+    def _derivatives(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """First and second derivatives (N, 3) of the points with respect to the line parameter ``u``."""
+        if self.kind == "path":
+            return self._spline.evaluate(u, 1), self._spline.evaluate(u, 2)
+        chord = self.chord_length_m
+        direction = (np.asarray(self.end_m) - np.asarray(self.start_m)) / chord
+        first = np.tile(direction, (u.size, 1))
+        second = np.zeros((u.size, 3))
+        if self.kind == "curved":
+            axis, rate = _AXES[str(self.axis)], math.pi / chord
+            first[:, axis] += self.amplitude_m * rate * np.cos(rate * u)
+            second[:, axis] = -self.amplitude_m * rate**2 * np.sin(rate * u)
+        return first, second
+
+    def points(self, s_m: npt.ArrayLike) -> FloatArray:
+        """Points (N, 3) [m] at arc lengths ``s_m`` (N,), clamped to ``[0, length_m]``."""
+        return self._line_points(self._parameters(s_m))
+
+    def directions(self, s_m: npt.ArrayLike) -> FloatArray:
+        """Unit tangents (N, 3) at arc lengths ``s_m`` (N,), clamped to ``[0, length_m]``."""
+        first, _ = self._derivatives(self._parameters(s_m))
+        unit: FloatArray = first / np.linalg.norm(first, axis=1)[:, None]
+        return unit
+
+    def curvatures(self, s_m: npt.ArrayLike) -> FloatArray:
+        """Curvature [1/m] (N,) at arc lengths ``s_m`` (N,), clamped to ``[0, length_m]``."""
+        first, second = self._derivatives(self._parameters(s_m))
+        speed = np.linalg.norm(first, axis=1)
+        kappa: FloatArray = np.linalg.norm(np.cross(first, second), axis=1) / speed**3
+        return kappa
 
     def point(self, s_m: float) -> FloatArray:
         """The point (3,) [m] at arc length ``s_m``, clamped to ``[0, length_m]``."""
@@ -221,6 +315,8 @@ class Trajectory:
         if self.kind == "curved":
             data["amplitude_m"] = self.amplitude_m
             data["axis"] = self.axis
+        if self.points_m is not None:
+            data["points_m"] = [list(point) for point in self.points_m]
         return data
 
     @classmethod
@@ -243,6 +339,7 @@ class Trajectory:
             trajectory_id=data["trajectory_id"],
             amplitude_m=data.get("amplitude_m", 0.0),
             axis=data.get("axis"),
+            points_m=data.get("points_m"),
         )
 
 

@@ -12,9 +12,12 @@ from rich.table import Table
 
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
+from needlers.paths import read_path
 from needlers.runs import RunSummary, default_run_folder
 from needlers.runs import simulate as run_simulate
 from needlers.simulation import read_scene_file
+
+_DEFAULT_END_MM = (0.0, 0.0, 110.0)
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -59,9 +62,17 @@ def simulate(
         ),
     ] = None,
     trajectory: Annotated[str, typer.Option(help="'straight' or 'curved' (sine overlay).")] = "straight",
+    path: Annotated[
+        Path | None,
+        typer.Option(
+            help="A user path instead of --trajectory/--end-mm/--amplitude-mm: a CSV or Parquet file of "
+            "points x, y, z in mm from the entry point (0, 0, 0), joined by a cubic spline and checked "
+            "against the scene's foam and needle."
+        ),
+    ] = None,
     end_mm: Annotated[
         tuple[float, float, float], typer.Option(help="Trajectory end point X Y Z in mm (z into the foam).")
-    ] = (0.0, 0.0, 110.0),
+    ] = _DEFAULT_END_MM,
     amplitude_mm: Annotated[float, typer.Option(help="Sine amplitude of a curved trajectory, mm.")] = 10.0,
     axis: Annotated[
         str, typer.Option(help="Lateral axis 'x' or 'y' (curve overlay, open-loop motion).")
@@ -91,7 +102,12 @@ def simulate(
 ) -> None:
     """Simulate one needle insertion and write log.parquet, scene.toml, summary.json and tip_path.png."""
     console = Console()
-    label = f"open-{open_loop}" if open_loop is not None else f"{controller}-{trajectory}"
+    if path is not None and (trajectory != "straight" or end_mm != _DEFAULT_END_MM or amplitude_mm != 10.0):
+        raise typer.BadParameter(
+            "--path gives the whole path; drop --trajectory, --end-mm and --amplitude-mm", param_hint="--path"
+        )
+    kind = "path" if path is not None else trajectory
+    label = f"open-{open_loop}" if open_loop is not None else f"{controller}-{kind}"
     folder = out if out is not None else default_run_folder(label)
     progress = Progress(
         TextColumn("[bold]{task.description}"),
@@ -111,12 +127,13 @@ def simulate(
 
     with exit_on_error():
         scene_text = read_scene_file(scene) if scene is not None else None
+        chosen = trajectory if path is None else read_path(path, scene_toml=scene_text)
         try:
             summary = run_simulate(
                 folder,
                 controller=controller,
                 model_path=model,
-                trajectory=trajectory,
+                trajectory=chosen,
                 end_mm=end_mm,
                 amplitude_mm=amplitude_mm,
                 axis=axis,

@@ -44,7 +44,7 @@ def _xyz(prefix: str, meaning: str) -> list[Column]:
 
 COLUMNS: tuple[Column, ...] = (
     Column("trajectory_id", pl.Int32, "", "trajectory index in its set"),
-    Column("trajectory_kind", pl.Utf8, "", '"straight" or "curved"'),
+    Column("trajectory_kind", pl.Utf8, "", '"straight", "curved" or "path"'),
     Column("step", pl.Int32, "", "control step index (0-based)"),
     Column("time_s", pl.Float64, "s", "simulated time at the start of the step"),
     *_xyz("effector", "robot base (effector) position before the command"),
