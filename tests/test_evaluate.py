@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import polars as pl
 import pytest
 from typer.testing import CliRunner
@@ -117,3 +118,36 @@ def test_evaluate_cli_rejects_a_bad_grid(model_path: Path, tmp_path: Path) -> No
     result = runner.invoke(app, ["evaluate", "--model", str(model_path), "--straight-grid", "3by2"])
     assert result.exit_code != 0
     assert "--straight-grid" in result.output
+
+
+def test_user_paths_are_a_third_set_and_an_edited_path_runs_again(model_path: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "paths"
+    folder.mkdir()
+    z_mm = np.linspace(0.0, 10.0, 5)
+    bend = pl.DataFrame({"x": 0.08 * np.sin(np.pi * z_mm / 10.0), "y": 0.0 * z_mm, "z": z_mm})
+    bend.write_csv(folder / "bend.csv")
+    out = tmp_path / "results"
+    scene = write_scene(tmp_path)
+    args = ["evaluate", "--model", str(model_path), "--scene", str(scene), "--limit", "1", "--workers", "1"]
+    result = runner.invoke(
+        app, [*args, "--controllers", "inverse", "--paths", str(folder), "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    metrics = pl.read_parquet(out / "results.parquet")
+    assert sorted(metrics["set"].to_list()) == ["curved", "paths", "straight"]
+    assert "| paths | inverse | 1/1 |" in (out / "results.md").read_text()
+    assert "1 straight, 1 curved, 1 paths" in (out / "results.md").read_text()
+    (path_run,) = (out / "runs").glob("inverse-paths-00000-*.parquet")
+    assert pl.read_parquet(path_run)["trajectory_kind"].unique().to_list() == ["path"]
+
+    # The run's name carries the points' hash: an edited file with the same id is simulated again.
+    bend.with_columns(pl.col("x") * -1.0).write_csv(folder / "bend.csv")
+    again = runner.invoke(app, [*args, "--controllers", "inverse", "--paths", str(folder), "--out", str(out)])
+    assert again.exit_code == 0, again.output
+    assert "1 runs simulated, 2 reused" in again.output
+    assert len(list((out / "runs").glob("inverse-paths-00000-*.parquet"))) == 2
+
+    bad = tmp_path / "deep.csv"
+    pl.DataFrame({"x": [0.0, 0.0], "y": [0.0, 0.0], "z": [0.0, 500.0]}).write_csv(bad)
+    refused = runner.invoke(app, [*args, "--paths", str(bad), "--out", str(tmp_path / "other")])
+    assert refused.exit_code == 1 and "deep.csv" in refused.output and "leaves the foam" in refused.output

@@ -1,7 +1,10 @@
 """The paper's evaluation: inverse controller vs ELM on the straight training set and the unseen curved set.
 
+With ``paths`` (user paths, :func:`needlers.paths.read_paths`) a third set, ``paths``, is run beside them.
+
 Every (controller, set, trajectory) insertion is one noise-free closed-loop run whose log (dataset
-columns) is stored as ``<out>/runs/<controller>-<set>-<id>.parquet``. Runs are written atomically and
+columns) is stored as ``<out>/runs/<controller>-<set>-<id>.parquet`` (a user path's name adds a hash of
+its points, so an edited path file is simulated again). Runs are written atomically and
 kept across calls, so an interrupted evaluation resumes; a stored run counts only if it reads back with
 the dataset schema, one row per control step, ends at its trajectory's end point and carries the state
 after its last step (the final tip, which the metrics pair with the last target) in its metadata.
@@ -40,6 +43,7 @@ from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_proble
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.metrics import plus_minus, summarise, trajectory_metrics
+from needlers.paths import PathLimits, check_path
 from needlers.plots import plot_example_paths, plot_rmse_distributions
 from needlers.provenance import check_model_scene
 from needlers.recipes import training_of
@@ -55,6 +59,7 @@ else:  # pragma: no cover - Python 3.10
 __all__ = [
     "CONTROLLERS",
     "PAPER",
+    "PATH_SET",
     "SETS",
     "EvaluationSummary",
     "check_controllers",
@@ -66,7 +71,9 @@ __all__ = [
     "predict_times_s",
 ]
 
+# The paper's sets; user paths, when given, are the set PATH_SET after them.
 SETS: tuple[str, ...] = ("straight", "curved")
+PATH_SET = "paths"
 CONTROLLERS: tuple[str, ...] = ("inverse", "elm")
 CONFIG_NAME = "_config.json"
 # The paper's numbers (reference only): mean and std.
@@ -152,8 +159,26 @@ def check_controllers(controllers: Sequence[str]) -> tuple[str, ...]:
     return tuple(c for c in CONTROLLERS if c in names)
 
 
-def _run_name(controller: str, set_name: str, trajectory_id: int) -> str:
-    return f"{controller}-{set_name}-{trajectory_id:05d}.parquet"
+def _run_name(controller: str, set_name: str, trajectory: Trajectory) -> str:
+    stem = f"{controller}-{set_name}-{trajectory.trajectory_id:05d}"
+    if trajectory.points_m is not None:
+        points = json.dumps(trajectory.points_m).encode()
+        stem += "-" + hashlib.sha256(points).hexdigest()[:12]
+    return f"{stem}.parquet"
+
+
+def _path_set(paths: Sequence[Trajectory], sim: Simulator) -> list[Trajectory]:
+    """User paths checked against the scene, with distinct ids (they name the run files)."""
+    limits = PathLimits.from_scene(sim)
+    for trajectory in paths:
+        if not isinstance(trajectory, Trajectory):
+            raise InvalidParameterError(f"`paths` must hold Trajectory objects, got {trajectory!r}")
+        if trajectory.kind == "path":
+            check_path(trajectory, limits, name=f"`paths` entry {trajectory.trajectory_id}")
+    ids = [t.trajectory_id for t in paths]
+    if len(set(ids)) != len(ids):
+        raise InvalidParameterError(f"`paths` must have distinct trajectory ids, got {ids}")
+    return list(paths)
 
 
 def _model_checksum(npz_path: Path, json_path: Path) -> str:
@@ -344,7 +369,7 @@ def _markdown(
         "",
         f"needlers {__version__}, {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}. "
         f"Model `{model_path}` ({model_description(model)}). "
-        f"Trajectories: {len(sets['straight'])} straight, {len(sets['curved'])} curved "
+        f"Trajectories: {', '.join(f'{len(items)} {name}' for name, items in sets.items())} "
         f"(noise-free targets). Runs: {counts[0]} simulated, {counts[1]} reused, {counts[2]} failed.",
         "",
         "Tip RMSE: per trajectory, RMSE of the tip-to-target distance over the punctured steps against the "
@@ -403,11 +428,14 @@ def evaluate(
     scene_label: str | None = None,
     allow_scene_mismatch: bool = False,
     controllers: Sequence[str] = CONTROLLERS,
+    paths: Sequence[Trajectory] = (),
 ) -> EvaluationSummary:
     """Run (or resume) the evaluation and write its results into ``out`` (see the module notes).
 
     ``controllers`` is a non-empty subset of :data:`CONTROLLERS` (``("elm",)`` evaluates only the model, for
-    example a second model next to an evaluation that already ran the inverse controller).
+    example a second model next to an evaluation that already ran the inverse controller). ``paths``: user
+    paths (or any trajectories, distinct ids) evaluated as the set :data:`PATH_SET`, checked against the
+    scene.
     ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done). A model
     trained on another scene is refused (:class:`~needlers.errors.SceneMismatchError`, ``scene_label``
     naming the evaluation's scene) unless ``allow_scene_mismatch``, which downgrades it to a warning.
@@ -429,6 +457,8 @@ def evaluate(
         model_path=model_path,
     )
     sets = evaluation_sets(scene_text, straight_grid=straight_grid, curved_count=curved_count, limit=limit)
+    if paths:
+        sets[PATH_SET] = _path_set(paths, sim)[:limit] if limit is not None else _path_set(paths, sim)
     folder = Path(out)
     runs = folder / "runs"
     runs.mkdir(parents=True, exist_ok=True)
@@ -437,8 +467,8 @@ def evaluate(
     )
 
     planned: list[tuple[str, str, Trajectory, Path]] = [
-        (controller, set_name, t, runs / _run_name(controller, set_name, t.trajectory_id))
-        for set_name in SETS
+        (controller, set_name, t, runs / _run_name(controller, set_name, t))
+        for set_name in sets
         for t in sets[set_name]
         for controller in chosen
     ]
@@ -484,7 +514,7 @@ def evaluate(
     final_tips = pl.DataFrame(finals).with_columns(pl.col("trajectory_id").cast(frame["trajectory_id"].dtype))
     metrics = trajectory_metrics(frame, keys=("set", "controller", "trajectory_id"), final_tips=final_tips)
     summary = summarise(metrics, by=("set", "controller"))
-    set_order = {name: i for i, name in enumerate(SETS)}
+    set_order = {name: i for i, name in enumerate(sets)}
     controller_order = {name: i for i, name in enumerate(CONTROLLERS)}
     summary = summary.sort(
         pl.col("set").replace_strict(set_order, return_dtype=pl.Int32),

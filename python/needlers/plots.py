@@ -110,7 +110,7 @@ def tip_path_figure(
 
 def plot_rmse_distributions(metrics: pl.DataFrame, path: str | Path) -> None:
     """Box plots with the individual trajectories of tip RMSE (um) per set and controller."""
-    sets = [s for s in ("straight", "curved") if s in set(metrics["set"].to_list())]
+    sets = [s for s in ("straight", "curved", "paths") if s in set(metrics["set"].to_list())]
     figure = Figure(figsize=(5.5 * max(len(sets), 1), 4.2), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, max(len(sets), 1)))
     rng = np.random.default_rng(0)
@@ -145,7 +145,7 @@ def plot_rmse_distributions(metrics: pl.DataFrame, path: str | Path) -> None:
 def plot_example_paths(examples: Mapping[str, Mapping[str, pl.DataFrame]], path: str | Path) -> None:
     """One row per set (``examples[set][controller]`` = run log): target and each controller's tip in
     x-z and y-z views."""
-    rows = [name for name in ("straight", "curved") if name in examples]
+    rows = [name for name in ("straight", "curved", "paths") if name in examples]
     figure = Figure(figsize=(10, 4.2 * max(len(rows), 1)), layout="constrained")
     grid = np.atleast_2d(figure.subplots(max(len(rows), 1), 2))
     for row_axes, name in zip(grid, rows, strict=False):

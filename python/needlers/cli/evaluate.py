@@ -23,6 +23,7 @@ from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
 from needlers.errors import InvalidParameterError
 from needlers.evaluate import EvaluationSummary, check_controllers
 from needlers.evaluate import evaluate as run_evaluate
+from needlers.paths import read_paths
 from needlers.simulation import read_scene_file
 
 _GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
@@ -99,6 +100,13 @@ def evaluate(
     controllers: Annotated[
         str, typer.Option(help="Controllers to run, comma-separated: inverse, elm or both.")
     ] = "inverse,elm",
+    paths: Annotated[
+        Path | None,
+        typer.Option(
+            help="User paths evaluated as a third set 'paths': a CSV or Parquet file of x, y, z in mm, or a "
+            "folder of them (ids in file-name order)."
+        ),
+    ] = None,
 ) -> None:
     """Simulate both controllers on every trajectory and write results.md, results.parquet and plots."""
     counts = parse_grid(straight_grid, "--straight-grid")
@@ -111,6 +119,7 @@ def evaluate(
     progress, on_run = progress_bar(console)
     with exit_on_error():
         scene_text = read_scene_file(scene) if scene is not None else None
+        path_set = read_paths(paths, scene_toml=scene_text) if paths is not None else []
         with progress:
             summary = run_evaluate(
                 model,
@@ -125,6 +134,7 @@ def evaluate(
                 scene_label=None if scene is None else str(scene),
                 allow_scene_mismatch=allow_scene_mismatch,
                 controllers=names,
+                paths=path_set,
             )
     print_results(console, summary)
     if summary.failures:
