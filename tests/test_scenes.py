@@ -36,6 +36,17 @@ def test_the_thin_needle_scene_resolves_by_name_over_the_defaults() -> None:
     assert resolved["interaction"]["puncture_force_n"] == pytest.approx(0.3)
 
 
+def test_the_converged_scene_is_the_default_on_a_graded_grid() -> None:
+    default = tomllib.loads(Simulator().scene_toml)
+    resolved = tomllib.loads(Simulator(read_scene_file("converged")).scene_toml)
+    grading = resolved["tissue"]["grading"]
+    assert grading["enabled"] and grading["fine_spacing_m"] == pytest.approx(0.007)
+    assert resolved["interaction"]["coupling_spacing_m"] == pytest.approx(0.0021)
+    # Only the mesh, the coupling spacing and the tangent tolerance differ from the default scene.
+    assert resolved["needle"] == default["needle"] and resolved["controller"] == default["controller"]
+    assert resolved["trajectory"] == default["trajectory"]
+
+
 def test_a_file_of_the_same_name_wins_over_the_packaged_scene(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

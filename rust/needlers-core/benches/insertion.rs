@@ -1,11 +1,12 @@
 //! Closed-loop insertion benchmark: the inverse controller steers the needle along a straight
-//! trajectory on the default scene and on a finer foam, and every stage of every step is timed.
+//! trajectory on the default scene, on the packaged `converged` scene (its mesh-converged graded foam)
+//! and on a finer uniform foam, and every stage of every step is timed.
 //! Prints medians and interquartile ranges per stage (ms) and writes them as JSON when
 //! `NEEDLERS_BENCH_JSON` names a file.
 //!
 //! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
 //! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm);
-//! `NEEDLERS_BENCH_SCENES=default` (or `fine`) runs one scene only.
+//! `NEEDLERS_BENCH_SCENES=default` (or `converged`, `fine`, comma-separated) runs only those scenes.
 //!
 //! Each scene runs twice: with its default solver (the tissue's factorisation kept while element
 //! rotations stay within `simulation.tangent_max_rotation_rad`) and with the straightforward
@@ -24,17 +25,14 @@ use needlers_core::Result;
 
 struct Case {
     name: &'static str,
-    overrides: &'static str,
+    config: SceneConfig,
     depth_m: f64,
 }
 
-/// The two solvers each scene runs with: label and extra scene keys.
-const SOLVERS: [(&str, &str); 2] = [
-    ("default solver", ""),
-    (
-        "refactor every step",
-        "[simulation]\ntangent_max_rotation_rad = 0.0\n",
-    ),
+/// The two solvers each scene runs with: label and tangent tolerance (`None`: the scene's own).
+const SOLVERS: [(&str, Option<f64>); 2] = [
+    ("default solver", None),
+    ("refactor every step", Some(0.0)),
 ];
 
 fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
@@ -62,8 +60,11 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 /// Runs one scene with one solver; returns the mean total step time (ms).
-fn run(case: &Case, solver: (&str, &str), json: &mut String) -> Result<f64> {
-    let config = SceneConfig::from_toml_with_defaults(&format!("{}{}", case.overrides, solver.1))?;
+fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f64> {
+    let mut config = case.config.clone();
+    if let Some(tolerance) = solver.1 {
+        config.simulation.tangent_max_rotation_rad = tolerance;
+    }
     let nodes = config.tissue.node_count();
     let mut sim = Insertion::new(config.clone())?;
     let dofs = sim.tissue().dof_count();
@@ -141,17 +142,22 @@ fn main() -> Result<()> {
     let cases = [
         Case {
             name: "default scene",
-            overrides: "",
+            config: SceneConfig::default_scene()?,
+            depth_m,
+        },
+        Case {
+            name: "converged scene (graded 7 mm foam)",
+            config: SceneConfig::packaged("converged")?,
             depth_m,
         },
         Case {
             name: "fine foam (16 x 16 x 18 cells)",
-            overrides: "[tissue]\ncells = [16, 16, 18]\n",
+            config: SceneConfig::from_toml_with_defaults("[tissue]\ncells = [16, 16, 18]\n")?,
             depth_m: depth_m.min(0.04),
         },
     ];
     let only = std::env::var("NEEDLERS_BENCH_SCENES").ok();
-    let selected = cases.iter().zip(["default", "fine"]).filter(|(_, key)| {
+    let selected = cases.iter().zip(["default", "converged", "fine"]).filter(|(_, key)| {
         only.as_deref()
             .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))
     });

@@ -344,6 +344,18 @@ fn packaged_scenes_resolve_by_name_and_an_unknown_name_is_refused() {
         (0.0005, 30_000.0, [8, 8, 12])
     );
     assert!(packaged_scene_toml("thin-needle").is_some());
+    // `converged`: the default scene on the graded grid its header documents.
+    let converged = SceneConfig::packaged("converged").unwrap();
+    let grid = converged.tissue.grid().unwrap();
+    assert_eq!(grid.cells(), [12, 12, 20]);
+    assert_eq!(converged.tissue.node_count(), 3549);
+    assert_eq!(converged.tissue.mesh().unwrap().tets().len(), 17_280);
+    assert_eq!(converged.interaction.coupling_spacing_m, 0.0021);
+    assert_eq!(converged.needle, default().needle);
+    assert_eq!(
+        (converged.tissue.young_pa, converged.tissue.size_m),
+        (default().tissue.young_pa, default().tissue.size_m)
+    );
     let e = SceneConfig::packaged("thick-needle").unwrap_err();
     assert!(matches!(&e, ConfigError::UnknownScene { name, .. } if name == "thick-needle"));
     assert!(e.to_string().contains("thin-needle, steerable"), "{e}");
