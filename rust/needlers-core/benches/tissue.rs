@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
+use needlers_core::scene::SceneConfig;
 use needlers_core::sparse::{FactorKind, FactorOrdering};
 use needlers_core::tissue::{Material, Rayleigh, StepTimings, Tissue};
 use needlers_core::Result;
@@ -33,8 +34,7 @@ fn container(mesh: &TetMesh) -> Vec<usize> {
     fixed
 }
 
-fn run(cells: [usize; 3], kind: FactorKind, ordering: FactorOrdering, steps: usize) -> Result<()> {
-    let mesh = box_mesh([0.1, 0.1, 0.14], cells)?;
+fn run(mesh: TetMesh, kind: FactorKind, ordering: FactorOrdering, steps: usize) -> Result<()> {
     let (nodes, tets) = (mesh.node_count(), mesh.tet_count());
     let fixed = container(&mesh);
     let mut forces = vec![Vector3::zeros(); nodes];
@@ -105,6 +105,9 @@ fn main() -> Result<()> {
         .ok()
         .and_then(|s| s.parse::<usize>().ok())
         .unwrap_or(usize::MAX);
+    // The uniform grids, and the packaged `converged` scene's graded grid (3 549 nodes).
+    let converged = SceneConfig::packaged("converged")?;
+    let mut meshes: Vec<(TetMesh, usize)> = Vec::new();
     for (cells, steps) in [
         ([7, 7, 9], 21),
         ([8, 8, 12], 21),
@@ -113,16 +116,21 @@ fn main() -> Result<()> {
         ([16, 16, 18], 7),
         ([20, 20, 24], 5),
     ] {
-        if (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) > max_nodes {
-            continue;
+        if (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) <= max_nodes {
+            meshes.push((box_mesh([0.1, 0.1, 0.14], cells)?, steps));
         }
+        if cells == [10, 10, 14] && converged.tissue.node_count() <= max_nodes {
+            meshes.push((converged.tissue.mesh()?, 15));
+        }
+    }
+    for (mesh, steps) in meshes {
         for (kind, ordering) in [
             (FactorKind::Auto, FactorOrdering::NestedDissection),
             (FactorKind::Auto, FactorOrdering::Amd),
             (FactorKind::Simplicial, FactorOrdering::NestedDissection),
             (FactorKind::Supernodal, FactorOrdering::NestedDissection),
         ] {
-            run(cells, kind, ordering, steps)?;
+            run(mesh.clone(), kind, ordering, steps)?;
         }
     }
     Ok(())
