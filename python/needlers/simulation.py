@@ -189,6 +189,11 @@ class Simulator:
         """Needle node positions (elements + 1, 3) [m], base first, tip last."""
         return self._core.needle_positions()
 
+    def needle_internal_forces(self) -> FloatArray:
+        """Needle internal elastic loads (elements + 1, 6) at the current state: per node the force [N]
+        then the moment [N m], world frame, base first (the base row is minus the robot's reaction)."""
+        return self._core.needle_internal_forces()
+
     @property
     def lookahead_m(self) -> float:
         """Look-ahead distance of the inverse controller [m] (``[controller] lookahead_m``; 0: off)."""

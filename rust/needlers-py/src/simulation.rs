@@ -7,6 +7,7 @@ use needlers_core::control::{InverseCommand, InverseController, QpStatus};
 use needlers_core::insertion::{Insertion, StepReport};
 use needlers_core::scene::SceneConfig;
 use needlers_core::NeedlersError;
+use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -256,6 +257,20 @@ impl PySimulator {
     /// Needle node positions (elements + 1, 3) [m], base first.
     fn needle_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         from_vectors(py, self.sim.needle().positions())
+    }
+
+    /// Needle internal elastic forces (elements + 1, 6): per node force [N] then moment [N m],
+    /// world frame, base first.
+    fn needle_internal_forces<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let forces = self.sim.needle_internal_forces().py_err()?;
+        let rows = forces.len() / 6;
+        // The length is 6 per node by construction.
+        Ok(Array2::from_shape_vec((rows, 6), forces)
+            .unwrap_or_else(|_| Array2::zeros((0, 6)))
+            .into_pyarray(py))
     }
 
     /// Inverse command toward `target_m` for the next step (begins the step; it is finished by

@@ -309,6 +309,13 @@ impl Insertion {
         self.tissue.internal_forces(true)
     }
 
+    /// Internal elastic forces of the needle at its current state, `6 * (elements + 1)` values:
+    /// per node the force (N) then moment (N m), world frame, base first (see
+    /// [`Needle::internal_forces`]).
+    pub fn needle_internal_forces(&mut self) -> Result<Vec<f64>> {
+        Ok(self.needle.internal_forces()?.to_vec())
+    }
+
     /// Base orientation for a base at `base_m` under the remote centre of motion.
     pub fn rcm_orientation_for(&self, base_m: &Vector3<f64>) -> Result<UnitQuaternion<f64>> {
         rcm_orientation(base_m, &self.rcm_m)
