@@ -312,7 +312,7 @@ def test_bad_prediction_input_is_named(model: ELMRegressor) -> None:
 
 
 def test_load_refuses_missing_or_foreign_files(tmp_path: Path, model: ELMRegressor) -> None:
-    with pytest.raises(InvalidParameterError, match="does not exist"):
+    with pytest.raises(InvalidParameterError, match="no model at"):
         ELMRegressor.load(tmp_path / "nothing")
     npz_path, json_path = model.save(tmp_path / "elm")
     meta = json.loads(json_path.read_text())
@@ -326,6 +326,32 @@ def test_load_refuses_missing_or_foreign_files(tmp_path: Path, model: ELMRegress
     np.savez(npz_path, input_weights=np.zeros(3))
     with pytest.raises(InvalidParameterError, match="lacks the arrays"):
         ELMRegressor.load(tmp_path / "elm")
+
+
+def test_load_says_what_is_not_a_model_and_never_suggests_unpickling(
+    tmp_path: Path, model: ELMRegressor
+) -> None:
+    npz_path, json_path = model.save(tmp_path / "elm")
+    other = tmp_path / "file.bin"
+    other.write_bytes(b"not a model")
+    with pytest.raises(InvalidParameterError, match=r"'.*file\.bin' is not a needlers model"):
+        ELMRegressor.load(other)
+    lonely = tmp_path / "lonely.npz"
+    np.savez(lonely, a=np.zeros(2))
+    with pytest.raises(InvalidParameterError, match=r"lonely\.json' does not exist: .* alone is not"):
+        ELMRegressor.load(lonely)
+    # Arrays of Python objects beside a valid description: refused without loading them.
+    objects = tmp_path / "objects"
+    objects.with_suffix(".json").write_text(json_path.read_text())
+    arrays = dict(np.load(npz_path))
+    arrays["input_weights"] = np.array([{"x": 1}], dtype=object)
+    np.savez(objects.with_suffix(".npz"), **arrays)
+    with pytest.raises(InvalidParameterError, match="is not a needlers model") as refused:
+        ELMRegressor.load(objects)
+    assert "pickle" not in str(refused.value)
+    objects.with_suffix(".npz").write_bytes(b"PK\x03\x04 broken")
+    with pytest.raises(InvalidParameterError, match=r"not a NumPy \.npz archive"):
+        ELMRegressor.load(objects)
 
 
 def test_clipped_inputs_are_held_at_the_training_range(tmp_path: Path) -> None:

@@ -156,7 +156,7 @@ def test_snapshots_are_vtu_files_with_the_mesh_and_needle_counts(tmp_path: Path)
     [
         (["--controller", "pid"], "controller"),
         (["--controller", "elm"], "model"),
-        (["--controller", "elm", "--model", "missing/model"], "does not exist"),
+        (["--controller", "elm", "--model", "missing/model"], "no model at"),
         (["--end-mm", "0", "0", "200"], "end_mm"),
         (["--end-mm", "80", "0", "50"], "end_mm"),
         (["--end-mm", "0", "0", "0"], "zero-length"),

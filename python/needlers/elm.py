@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -437,16 +438,17 @@ class ELMRegressor:
     def load(cls, path: str | Path) -> ELMRegressor:
         """Read a model written by :meth:`save` (no pickle is ever loaded)."""
         npz_path, json_path = cls.paths(path)
-        for file in (npz_path, json_path):
-            if not file.is_file():
-                raise InvalidParameterError(f"`path`: model file {str(file)!r} does not exist")
+        _check_model_files(Path(path), npz_path, json_path)
         try:
             metadata = json.loads(json_path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as error:
-            raise InvalidParameterError(f"`path`: {str(json_path)!r} is not valid JSON: {error}") from None
+            raise InvalidParameterError(
+                f"`path`: {str(json_path)!r} is not a needlers model description: not valid JSON ({error})"
+            ) from None
         if not isinstance(metadata, dict) or metadata.get("format") != FORMAT_NAME:
             raise InvalidParameterError(
-                f"`path`: {str(json_path)!r} is not a {FORMAT_NAME} model description"
+                f"`path`: {str(json_path)!r} is not a needlers model description "
+                f'(no "format": "{FORMAT_NAME}" entry){_MODEL_FILES}'
             )
         if metadata.get("format_version") != FORMAT_VERSION:
             raise InvalidParameterError(
@@ -466,17 +468,15 @@ class ELMRegressor:
         except (KeyError, TypeError) as error:
             raise InvalidParameterError(f"`path`: {str(json_path)!r} lacks the entry {error}") from None
 
-        try:
-            with np.load(npz_path, allow_pickle=False) as stored:
-                arrays = {key: stored[key] for key in (*_ARRAY_KEYS, *_RANGE_KEYS) if key in stored}
-        except (OSError, ValueError) as error:
-            raise InvalidParameterError(f"`path`: cannot read {str(npz_path)!r}: {error}") from None
+        arrays = _read_model_arrays(npz_path)
         missing = [key for key in _ARRAY_KEYS if key not in arrays]
         ranges = [key for key in _RANGE_KEYS if key in arrays]
         if (ranges and len(ranges) != len(_RANGE_KEYS)) or (model.clip_inputs and not ranges):
             missing += [key for key in _RANGE_KEYS if key not in arrays]
         if missing:
-            raise InvalidParameterError(f"`path`: {str(npz_path)!r} lacks the arrays {missing}")
+            raise InvalidParameterError(
+                f"`path`: {str(npz_path)!r} is not a needlers model: it lacks the arrays {missing}"
+            )
         n_in, n_out, hidden = len(inputs), len(outputs), model.hidden
         expected = {
             "input_weights": (hidden, n_in),
@@ -500,6 +500,57 @@ class ELMRegressor:
         model._set_arrays({key: np.ascontiguousarray(arrays[key]) for key in expected})
         model.metadata = metadata
         return model
+
+
+_MODEL_FILES = "; a model is a <name>.npz + <name>.json pair written by `needlers train`"
+
+
+def _check_model_files(given: Path, npz_path: Path, json_path: Path) -> None:
+    """Both files of the model at ``given`` exist, or an error saying which is missing or why ``given`` is
+    not a model."""
+    if given.is_file() and given.suffix not in (".npz", ".json"):
+        raise InvalidParameterError(
+            f"`path`: {str(given)!r} is not a needlers model{_MODEL_FILES} (pass either file, or <name>)"
+        )
+    present = [file for file in (npz_path, json_path) if file.is_file()]
+    if not present:
+        raise InvalidParameterError(
+            f"`path`: no model at {str(given)!r}: neither {str(npz_path)!r} nor {str(json_path)!r} exists"
+            f"{_MODEL_FILES}"
+        )
+    for file in (npz_path, json_path):
+        if file not in present:
+            raise InvalidParameterError(
+                f"`path`: {str(file)!r} does not exist: {str(present[0])!r} alone is not a needlers model"
+                f"{_MODEL_FILES}"
+            )
+
+
+def _read_model_arrays(npz_path: Path) -> dict[str, np.ndarray[Any, Any]]:
+    """The model arrays stored in ``npz_path`` (never unpickling anything)."""
+    try:
+        stored = np.load(npz_path, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile) as error:
+        raise InvalidParameterError(
+            f"`path`: {str(npz_path)!r} is not a needlers model: not a NumPy .npz archive ({error})"
+        ) from None
+    if not isinstance(stored, np.lib.npyio.NpzFile):
+        raise InvalidParameterError(
+            f"`path`: {str(npz_path)!r} is not a needlers model: a single array, not a .npz archive"
+        )
+    arrays: dict[str, np.ndarray[Any, Any]] = {}
+    with stored:
+        for key in (*_ARRAY_KEYS, *_RANGE_KEYS):
+            if key not in stored:
+                continue
+            try:
+                arrays[key] = stored[key]
+            except (OSError, ValueError, zipfile.BadZipFile):  # corrupt, or objects needing unpickling
+                raise InvalidParameterError(
+                    f"`path`: {str(npz_path)!r} is not a needlers model: its array {key!r} is not stored "
+                    "as plain numbers (a model holds float64 arrays only)"
+                ) from None
+    return arrays
 
 
 def _rmse_dict(name: str, value: Mapping[str, float] | None) -> dict[str, float] | None:
