@@ -128,9 +128,10 @@ def test_snapshots_are_vtu_files_with_the_mesh_and_needle_counts(tmp_path: Path)
     nodes, tets = sim.tissue_positions().shape[0], sim.tissue_tets().shape[0]
     needle_nodes = tomllib.loads(sim.scene_toml)["needle"]["elements"] + 1
     steps = pl.read_parquet(out / "log.parquet").height
-    expected = sorted({*range(20, steps + 1, 20), steps})
+    expected = sorted({0, *range(20, steps + 1, 20), steps})  # the initial state first
     tissue_files = sorted((out / "snapshots").glob("tissue_*.vtu"))
     assert [int(p.stem.split("_")[1]) for p in tissue_files] == expected
+    assert json.loads((out / "summary.json").read_text())["snapshots"] == len(expected)
 
     piece, points, cells = _piece(tissue_files[-1])
     assert (points, cells) == (nodes, tets)
@@ -138,17 +139,47 @@ def test_snapshots_are_vtu_files_with_the_mesh_and_needle_counts(tmp_path: Path)
     assert set(_array(piece, "types")) == {10.0}
     displacement = _array(piece, "displacement_m").reshape(-1, 3)
     assert displacement.shape == (nodes, 3) and np.abs(displacement).max() > 0.0
+    assert np.abs(_array(_piece(tissue_files[0])[0], "displacement_m")).max() == 0.0  # at rest
 
+    # The needle: one line cell per beam element, base to tip, with its loads per node.
     piece, points, cells = _piece(out / "snapshots" / f"needle_{steps:06d}.vtu")
-    assert (points, cells) == (needle_nodes, 1)
-    assert set(_array(piece, "types")) == {4.0}
+    assert (points, cells) == (needle_nodes, needle_nodes - 1)
+    assert set(_array(piece, "types")) == {3.0}
+    segments = _array(piece, "connectivity").reshape(-1, 2)
+    assert segments.tolist() == [[i, i + 1] for i in range(needle_nodes - 1)]
     tip_z_m = _array(piece, "position_m").reshape(-1, 3)[-1, 2]
     assert tip_z_m * 1e3 == pytest.approx(pl.read_parquet(out / "log.parquet")["tip_z_mm"][-1], abs=1e-6)
+    force = _array(piece, "internal_force_n").reshape(-1, 3)
+    moment = _array(piece, "internal_moment_n_m").reshape(-1, 3)
+    assert force.shape == moment.shape == (needle_nodes, 3)
+    assert np.abs(force).max() > 0.0  # the pushed needle is loaded by the tissue
+    moved = _array(piece, "displacement_m").reshape(-1, 3)
+    # Pushed 5 mm deep from above the surface: every node moved along +z by the base's travel or less.
+    assert moved[0, 2] > 0.004 and np.abs(moved).max() < 0.02
+    start = _piece(out / "snapshots" / "needle_000000.vtu")[0]
+    assert np.abs(_array(start, "displacement_m")).max() == 0.0
 
     collection = ET.parse(out / "snapshots" / "snapshots.pvd").getroot()
     files = [d.get("file") for d in collection.iter("DataSet")]
     assert len(files) == 2 * len(expected)
     assert all((out / "snapshots" / str(f)).is_file() for f in files)
+
+
+def test_snapshots_are_read_by_meshio(tmp_path: Path) -> None:
+    meshio = pytest.importorskip("meshio")
+    out = tmp_path / "snap"
+    result = simulate(tmp_path, "--end-mm", "1", "0", "6", "--snapshots", "1000", "--out", str(out))
+    assert result.exit_code == 0, result.output
+    needle = meshio.read(out / "snapshots" / "needle_000000.vtu")
+    assert [block.type for block in needle.cells] == ["line"]
+    assert set(needle.point_data) == {"displacement_m", "internal_force_n", "internal_moment_n_m"}
+    last = sorted((out / "snapshots").glob("needle_*.vtu"))[-1]
+    assert last.name != "needle_000000.vtu"
+    loaded = meshio.read(last)
+    assert loaded.point_data["internal_force_n"].shape == (loaded.points.shape[0], 3)
+    tissue = meshio.read(out / "snapshots" / "tissue_000000.vtu")
+    assert [block.type for block in tissue.cells] == ["tetra"]
+    assert tissue.point_data["displacement_m"].shape == tissue.points.shape
 
 
 @pytest.mark.parametrize(
@@ -217,3 +248,25 @@ def test_ctrl_c_leaves_the_steps_so_far_and_a_summary_marked_interrupted(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["steps_completed"] == 12
     assert (out / "scene.toml").is_file()
+
+
+def _documented_columns() -> set[str]:
+    text = (Path(__file__).parents[1] / "docs" / "outputs.md").read_text(encoding="utf-8")
+    section = text.split("## `log.parquet`", 1)[1].split("\n## ", 1)[0]
+    names: set[str] = set()
+    for line in section.splitlines():
+        cells = line.split("|")
+        if len(cells) > 2 and cells[1].strip().startswith("`"):
+            names.update(name.strip().strip("`") for name in cells[1].split(","))
+    return names
+
+
+def test_every_log_column_is_documented(tmp_path: Path) -> None:
+    closed, opened = tmp_path / "closed", tmp_path / "open"
+    assert simulate(tmp_path, "--end-mm", "0", "0", "5", "--out", str(closed)).exit_code == 0
+    assert simulate(tmp_path, "--open-loop", "push", "--depth-mm", "2", "--out", str(opened)).exit_code == 0
+    logged = set(pl.read_parquet(closed / "log.parquet").columns)
+    logged |= set(pl.read_parquet(opened / "log.parquet").columns)
+    documented = _documented_columns()
+    assert logged - documented == set(), "columns of log.parquet missing from docs/outputs.md"
+    assert documented - logged == set(), "docs/outputs.md documents columns no log has"

@@ -75,13 +75,15 @@ def run_insertion(
     on_step: Callable[[int, int], None] | None = None,
     on_report: Callable[[Simulator, StepReport, dict[str, Any]], None] | None = None,
     teacher_labels: bool = False,
+    on_start: Callable[[Simulator], None] | None = None,
 ) -> pl.DataFrame:
     """Runs one insertion and returns its per-step log with the dataset schema (``needlers.dataset.schema``).
 
     ``on_step(k, total)`` is called after every step (for progress bars); ``on_report(sim, report, row)``
     too, with the simulator, the step's report (forces, timings, state after the step) and the row just
-    logged. A user path (kind ``"path"``) is first checked against the scene
-    (:func:`needlers.paths.check_path`). Simulation failures raise :class:`~needlers.errors.SolverError` or
+    logged; ``on_start(sim)`` once before the first step, the needle aligned with the trajectory. A user
+    path (kind ``"path"``) is first checked against the scene (:func:`needlers.paths.check_path`).
+    Simulation failures raise :class:`~needlers.errors.SolverError` or
     :class:`~needlers.errors.DivergenceError` naming the step. ``teacher_labels`` (ELM controller only):
     the rows' ``command_*``, ``command_status`` and ``command_time_s`` are the inverse controller's at the
     visited state instead of the executed ELM command.
@@ -103,6 +105,8 @@ def run_insertion(
     total = steps_for(trajectory, sim)
     dt = sim.dt_s
     columns: dict[str, list[Any]] = {c.name: [] for c in COLUMNS}
+    if on_start is not None:
+        on_start(sim)
     for k in range(total):
         # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
         # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand

@@ -171,7 +171,8 @@ def report_row(report: StepReport) -> dict[str, Any]:
 
 
 class _Snapshots:
-    """Writes a snapshot every ``every`` steps and after the last one (``every`` = 0: never)."""
+    """Writes a snapshot of the initial state (step 0), every ``every`` steps and after the last one
+    (``every`` = 0: never)."""
 
     def __init__(self, folder: Path | None, every: int, sim: Simulator) -> None:
         if isinstance(every, bool) or not isinstance(every, int) or every < 0:
@@ -183,9 +184,20 @@ class _Snapshots:
             else None
         )
 
+    def _write(self, sim: Simulator, done: int) -> None:
+        if self.writer is not None:
+            positions = sim.needle_positions()
+            self.writer.write(
+                done, sim.time_s, sim.tissue_positions(), positions, sim.needle_internal_forces()
+            )
+
+    def initial(self, sim: Simulator) -> None:
+        """The state before the first step."""
+        self._write(sim, 0)
+
     def after_step(self, sim: Simulator, done: int, total: int) -> None:
-        if self.writer is not None and (done % self.every == 0 or done == total):
-            self.writer.write(done, sim.time_s, sim.tissue_positions(), sim.needle_positions())
+        if done % max(self.every, 1) == 0 or done == total:
+            self._write(sim, done)
 
     @property
     def count(self) -> int:
@@ -251,6 +263,10 @@ def run_closed_loop(
         record.snapshots = writer.count
         last[0] = time.perf_counter()
 
+    def start(sim: Simulator) -> None:
+        writer.initial(sim)
+        record.snapshots = writer.count
+
     run_insertion(
         trajectory,
         scene_toml=scene_toml,
@@ -259,6 +275,7 @@ def run_closed_loop(
         seed=seed,
         on_step=on_step,
         on_report=observe,
+        on_start=start,
     )
     return record
 
@@ -342,6 +359,8 @@ def run_open_loop(
         step_limit_m=sim.step_limit_m,
     )
     writer = _Snapshots(snapshot_folder, snapshots, sim)
+    writer.initial(sim)
+    record.snapshots = writer.count
     for k, (phase, displacement) in enumerate(plan):
         started = time.perf_counter()
         report = sim.step_command(displacement)

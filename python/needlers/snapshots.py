@@ -1,9 +1,17 @@
 """ParaView snapshots of a simulation: VTK XML unstructured grids (``.vtu``) and a ``.pvd`` collection.
 
-Each snapshot is two ASCII ``.vtu`` files: the tissue mesh (tetrahedra, point data ``displacement_m``
-from the rest positions) and the needle centreline (one poly-line cell, base first). Positions are in m.
-The collection ``snapshots.pvd`` lists them by simulated time, tissue as part 0 and needle as part 1; it
-is rewritten after every snapshot so an interrupted run still opens.
+Each snapshot is two ASCII ``.vtu`` files, positions in m, world frame:
+
+- ``tissue_<step>.vtu``: the tissue mesh, one tetrahedron cell (VTK type 10) per element, point data
+  ``displacement_m`` (from the rest positions);
+- ``needle_<step>.vtu``: the needle's nodes, base first, tip last, one line cell (VTK type 3) per beam
+  element, point data ``displacement_m`` (from the needle's nodes in the first snapshot, the state before
+  the first step), ``internal_force_n`` and ``internal_moment_n_m`` (the beams' elastic load on each
+  node; at the base, minus the robot's reaction).
+
+``<step>`` is the number of steps done (``000000``: the initial state). The collection ``snapshots.pvd``
+lists them by simulated time, tissue as part 0 and needle as part 1; it is rewritten after every snapshot
+so an interrupted run still opens.
 """
 
 from __future__ import annotations
@@ -17,10 +25,10 @@ import numpy as np
 
 from needlers.errors import InvalidParameterError
 
-__all__ = ["VTK_POLY_LINE", "VTK_TETRA", "SnapshotWriter", "unstructured_grid_xml"]
+__all__ = ["VTK_LINE", "VTK_TETRA", "SnapshotWriter", "unstructured_grid_xml"]
 
 VTK_TETRA = 10
-VTK_POLY_LINE = 4
+VTK_LINE = 3
 COLLECTION_NAME = "snapshots.pvd"
 
 
@@ -105,6 +113,7 @@ class SnapshotWriter:
         self._rest = np.asarray(rest_positions_m, dtype=np.float64)
         self._tets = np.asarray(tets, dtype=np.int64)
         self._entries: list[tuple[float, int, str]] = []
+        self._needle_start: np.ndarray[Any, Any] | None = None
 
     @property
     def files(self) -> list[Path]:
@@ -112,20 +121,47 @@ class SnapshotWriter:
         return [self.folder / name for _, _, name in self._entries]
 
     def write(
-        self, step: int, time_s: float, tissue_positions_m: np.ndarray[Any, Any], needle_positions_m: Any
+        self,
+        step: int,
+        time_s: float,
+        tissue_positions_m: np.ndarray[Any, Any],
+        needle_positions_m: np.ndarray[Any, Any],
+        needle_internal_forces: np.ndarray[Any, Any],
     ) -> None:
-        """Write the state after ``step`` steps (simulated time ``time_s``)."""
+        """Write the state after ``step`` steps (simulated time ``time_s``): tissue node positions (N, 3),
+        needle node positions (n, 3) and the needle's internal loads (n, 6: force [N], moment [N m])."""
         tissue = np.asarray(tissue_positions_m, dtype=np.float64)
         if tissue.shape != self._rest.shape:
             raise InvalidParameterError(
                 f"`tissue_positions_m` must have shape {self._rest.shape}, got {tissue.shape}"
             )
         needle = np.asarray(needle_positions_m, dtype=np.float64)
+        loads = np.asarray(needle_internal_forces, dtype=np.float64)
+        if needle.ndim != 2 or needle.shape[0] < 2 or needle.shape[1] != 3:
+            raise InvalidParameterError(
+                f"`needle_positions_m` must have shape (n >= 2, 3), got {needle.shape}"
+            )
+        if loads.shape != (needle.shape[0], 6):
+            raise InvalidParameterError(
+                f"`needle_internal_forces` must have shape {(needle.shape[0], 6)}, got {loads.shape}"
+            )
+        if self._needle_start is None:
+            self._needle_start = needle.copy()
         tissue_name, needle_name = f"tissue_{step:06d}.vtu", f"needle_{step:06d}.vtu"
         tissue_xml = unstructured_grid_xml(
             tissue, self._tets, VTK_TETRA, {"displacement_m": tissue - self._rest}
         )
-        needle_xml = unstructured_grid_xml(needle, [list(range(needle.shape[0]))], VTK_POLY_LINE)
+        segments = [[i, i + 1] for i in range(needle.shape[0] - 1)]
+        needle_xml = unstructured_grid_xml(
+            needle,
+            segments,
+            VTK_LINE,
+            {
+                "displacement_m": needle - self._needle_start,
+                "internal_force_n": loads[:, :3],
+                "internal_moment_n_m": loads[:, 3:],
+            },
+        )
         (self.folder / tissue_name).write_text(tissue_xml, encoding="utf-8")
         (self.folder / needle_name).write_text(needle_xml, encoding="utf-8")
         self._entries += [(time_s, 0, tissue_name), (time_s, 1, needle_name)]
