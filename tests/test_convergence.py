@@ -110,12 +110,12 @@ def test_richardson_recovers_a_known_order_and_falls_back_on_a_non_monotone_sequ
         ("1,1.05", "give the same mesh"),
     ],
 )
-def test_bad_levels_exit_1_naming_the_flag(tmp_path: Path, levels: str, expected: str) -> None:
+def test_bad_levels_exit_2_naming_the_flag(tmp_path: Path, levels: str, expected: str) -> None:
     out = tmp_path / "bad"
     result = convergence(tmp_path, "--quick", "--levels", levels, "--out", str(out))
     output = result.output
-    assert result.exit_code == 1, output
-    assert "error:" in output and "`levels`" in output and expected in output
+    assert result.exit_code == 2, output
+    assert "error: --levels" in output and expected in output
     assert "Traceback" not in output
     assert not out.exists()  # nothing is written for input that was refused
 
@@ -129,7 +129,7 @@ def test_bad_levels_exit_1_naming_the_flag(tmp_path: Path, levels: str, expected
         (SCENE, "1,10", "at most 200000 nodes"),
     ],
 )
-def test_a_level_the_scene_refuses_exits_1_before_anything_runs(
+def test_a_level_the_scene_refuses_exits_2_before_anything_runs(
     tmp_path: Path, scene: str, levels: str, reason: str
 ) -> None:
     path = tmp_path / "refusing.toml"
@@ -138,9 +138,9 @@ def test_a_level_the_scene_refuses_exits_1_before_anything_runs(
     result = runner.invoke(
         app, ["convergence", "--scene", str(path), "--quick", "--levels", levels, "--out", str(out)]
     )
-    assert result.exit_code == 1, result.output
+    assert result.exit_code == 2, result.output
     factor = levels.split(",")[-1]
-    assert f"`levels`: factor {factor} gives a mesh the scene refuses" in result.output
+    assert f"--levels: factor {factor} gives a mesh the scene refuses" in result.output
     assert reason in result.output and "Traceback" not in result.output
     assert not out.exists()
 

@@ -167,5 +167,5 @@ def test_train_cli_runs_dagger_and_prints_each_round(dataset: Path, tmp_path: Pa
     )
     assert scene.exit_code == 0, scene.output  # the dataset's own scene, given explicitly
     other = runner.invoke(app, [*args, "--dagger-rounds", "1", "--scene", "thin-needle"])
-    assert other.exit_code == 1 and "not the scene dataset" in other.output, other.output
+    assert other.exit_code == 2 and "not the scene dataset" in other.output, other.output
     assert "Traceback" not in other.output

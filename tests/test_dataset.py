@@ -302,7 +302,7 @@ def test_a_name_cannot_leave_datasets(tmp_path: Path, monkeypatch: pytest.Monkey
         make(name)  # type: ignore[arg-type]
     assert list(tmp_path.iterdir()) == []
     result = CliRunner().invoke(app, ["generate", name])
-    assert result.exit_code == 1 and "is not a dataset name" in result.output, result.output
+    assert result.exit_code == 2 and "is not a dataset name" in result.output, result.output
 
 
 @pytest.mark.parametrize(

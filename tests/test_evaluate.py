@@ -110,8 +110,8 @@ def test_another_model_is_refused_unless_overwrite(model_path: Path, tmp_path: P
 
 def test_evaluate_cli_rejects_a_missing_model(tmp_path: Path) -> None:
     result = runner.invoke(app, ["evaluate", "--model", str(tmp_path / "nope"), "--out", str(tmp_path / "r")])
-    assert result.exit_code == 1
-    assert "no model at" in result.output and "Traceback" not in result.output
+    assert result.exit_code == 2
+    assert "--model" in result.output and "no model at" in result.output and "Traceback" not in result.output
 
 
 def test_evaluate_cli_rejects_a_bad_grid(model_path: Path, tmp_path: Path) -> None:

@@ -44,7 +44,7 @@ def test_the_shipped_model_is_refused_on_another_scene_unless_allowed(tmp_path: 
     scene = str(write_scene(tmp_path))
     args = ["simulate", "--controller", "elm", "--scene", scene, "--end-mm", "1", "0", "8"]
     refused = runner.invoke(app, [*args, "--out", str(tmp_path / "refused")])
-    assert refused.exit_code == 1 and "not on this run's scene" in refused.output, refused.output
+    assert refused.exit_code == 2 and "not on this run's scene" in refused.output, refused.output
     assert "Traceback" not in refused.output and not (tmp_path / "refused").exists()
     allowed = runner.invoke(app, [*args, "--allow-scene-mismatch", "--out", str(tmp_path / "allowed")])
     assert allowed.exit_code == 0, allowed.output

@@ -69,7 +69,7 @@ def test_simulate_refuses_a_model_from_another_scene(model_path: Path, tmp_path:
     base = ["simulate", "--controller", "elm", "--model", str(model_path), "--scene", str(scene)]
     args = [*base, "--end-mm", "1", "0", "10", "--out", str(tmp_path / "run")]
     refused = runner.invoke(app, args)
-    assert refused.exit_code == 1, refused.output
+    assert refused.exit_code == 2, refused.output
     assert "error:" in refused.output and "Traceback" not in refused.output
     for named in (str(model_path), str(scene), "--allow-scene-mismatch"):
         assert named in refused.output
@@ -99,7 +99,7 @@ def test_evaluate_refuses_a_model_from_another_scene(model_path: Path, tmp_path:
     args = ["evaluate", "--model", str(model_path), "--scene", str(scene), "--workers", "1"]
     args += ["--limit", "1", "--straight-grid", "1x1", "--curved-count", "2", "--out", str(tmp_path / "r")]
     refused = runner.invoke(app, args)
-    assert refused.exit_code == 1 and "--allow-scene-mismatch" in refused.output, refused.output
+    assert refused.exit_code == 2 and "--allow-scene-mismatch" in refused.output, refused.output
     assert str(model_path) in refused.output and "Traceback" not in refused.output
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the CLI must print the warning, not leave it to Python

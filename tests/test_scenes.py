@@ -53,8 +53,8 @@ def test_an_unknown_scene_names_the_file_and_the_packaged_scenes() -> None:
 def test_generate_reports_a_missing_scene_file_without_writing(tmp_path: Path) -> None:
     out = tmp_path / "data"
     result = runner.invoke(app, ["generate", "--scene", "missing.toml", "--out", str(out)])
-    assert result.exit_code == 1
-    assert "missing.toml" in result.output
+    assert result.exit_code == 2
+    assert "--scene" in result.output and "missing.toml" in result.output
     assert not out.exists()
 
 

@@ -185,24 +185,108 @@ def test_snapshots_are_read_by_meshio(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "named"),
     [
-        (["--controller", "pid"], "controller"),
-        (["--controller", "elm"], "model"),
-        (["--controller", "elm", "--model", "missing/model"], "no model at"),
-        (["--end-mm", "0", "0", "200"], "end_mm"),
-        (["--end-mm", "80", "0", "50"], "end_mm"),
+        (["--controller", "pid"], "--controller: 'pid' is not one of 'inverse', 'elm'"),
+        (["--controller", "elm", "--model", "missing/model"], "--model: no model at 'missing/model'"),
+        (["--end-mm", "0", "0", "200"], "--end-mm"),
+        (["--end-mm", "80", "0", "50"], "--end-mm"),
         (["--end-mm", "0", "0", "0"], "zero-length"),
-        (["--noise-mm", "-0.1"], "noise_mm"),
-        (["--open-loop", "twist"], "open_loop"),
-        (["--open-loop", "push", "--depth-mm", "-3"], "depth_mm"),
+        (["--end-mm", "1", "2"], "'--end-mm' requires 3 arguments"),
+        (["--end-mm", "1", "2", "z"], "--end-mm 'z': input should be a valid number"),
+        (["--noise-mm", "-0.1"], "--noise-mm must be >= 0 mm, got -0.1"),
+        (["--open-loop", "twist"], "--open-loop: 'twist' is not one of"),
+        (["--open-loop", "push", "--depth-mm", "-3"], "--depth-mm must be in (0, 140] mm"),
+        (["--scene", "no/such.toml"], "--scene: cannot read scene file 'no/such.toml'"),
+        (["--snapshots", "-1"], "--snapshots must be an integer >= 0"),
+        (["--bogus"], "no such option: --bogus"),
     ],
 )
-def test_bad_input_exits_1_with_a_message_naming_it(tmp_path: Path, args: list[str], named: str) -> None:
+def test_bad_input_exits_2_with_one_line_naming_the_flag(tmp_path: Path, args: list[str], named: str) -> None:
     out = tmp_path / "bad"
-    result = simulate(tmp_path, *args, "--out", str(out))
-    assert result.exit_code == 1
-    assert "error:" in result.output and named in result.output
-    assert "Traceback" not in result.output
+    result = runner.invoke(app, ["simulate", "--scene", str(write_scene(tmp_path)), "--out", str(out), *args])
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith("error: ") and result.output.count("\n") == 1, result.output
+    assert named in result.output
+    for internal in ("noise_mm", "end_mm", "depth_mm", "`path`", "Traceback", "Usage:"):
+        assert internal not in result.output
     assert not out.exists()  # nothing is written for input that was refused
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--depth-mm", "5"], "--depth-mm does not apply without --open-loop"),
+        (["--lateral-mm", "1"], "--lateral-mm does not apply without --open-loop"),
+        (
+            ["--open-loop", "push", "--trajectory", "curved"],
+            "--trajectory does not apply to --open-loop push",
+        ),
+        (["--open-loop", "push", "--noise-mm", "0.1"], "--noise-mm does not apply to --open-loop push"),
+        (["--open-loop", "push", "--end-mm", "1", "0", "9"], "--end-mm does not apply to --open-loop push"),
+        (["--open-loop", "pivot", "--controller", "elm"], "--controller does not apply to --open-loop pivot"),
+        (["--open-loop", "retract", "--axis", "y"], "--axis does not apply to --open-loop retract"),
+        (["--open-loop", "push", "--lateral-mm", "1"], "--lateral-mm does not apply to --open-loop push"),
+        (["--model", "m"], "--model does not apply to --controller inverse"),
+        (["--allow-scene-mismatch"], "--allow-scene-mismatch does not apply to --controller inverse"),
+        (["--amplitude-mm", "3"], "--amplitude-mm does not apply to --trajectory straight"),
+        (["--axis", "y"], "--axis does not apply to --trajectory straight"),
+        (["--seed", "3"], "--seed does not apply with --noise-mm 0"),
+    ],
+)
+def test_options_that_do_not_apply_are_refused_naming_both_flags(
+    tmp_path: Path, args: list[str], named: str
+) -> None:
+    out = tmp_path / "refused"
+    result = simulate(tmp_path, *args, "--out", str(out))
+    assert result.exit_code == 2, result.output
+    assert result.output == f"error: {named}" + result.output.removeprefix(f"error: {named}")
+    assert result.output.count("\n") == 1 and not out.exists()
+
+
+def test_options_that_apply_are_accepted(tmp_path: Path) -> None:
+    """The refusals above leave each mode its own options: a curved noisy run and a pivot."""
+    curved = simulate(
+        tmp_path,
+        *("--trajectory", "curved", "--amplitude-mm", "1", "--axis", "y", "--end-mm", "0", "0", "6"),
+        *("--noise-mm", "0.05", "--seed", "2", "--out", str(tmp_path / "curved")),
+    )
+    assert curved.exit_code == 0, curved.output
+    pivot = simulate(
+        tmp_path,
+        *("--open-loop", "pivot", "--depth-mm", "3", "--lateral-mm", "0.5", "--axis", "y"),
+        *("--out", str(tmp_path / "pivot")),
+    )
+    assert pivot.exit_code == 0, pivot.output
+
+
+def test_a_file_that_is_not_a_model_is_refused_as_such(tmp_path: Path) -> None:
+    other = tmp_path / "file.bin"
+    other.write_bytes(b"not a model")
+    result = simulate(tmp_path, "--controller", "elm", "--model", str(other), "--out", str(tmp_path / "r"))
+    assert result.exit_code == 2, result.output
+    assert f"error: --model: '{other}' is not a needlers model" in result.output
+    assert "file.bin.npz" not in result.output
+
+
+def _documented_columns() -> set[str]:
+    text = (Path(__file__).parents[1] / "docs" / "outputs.md").read_text(encoding="utf-8")
+    section = text.split("## `log.parquet`", 1)[1].split("\n## ", 1)[0]
+    names: set[str] = set()
+    for line in section.splitlines():
+        cells = line.split("|")
+        if len(cells) > 2 and cells[1].strip().startswith("`"):
+            names.update(name.strip().strip("`") for name in cells[1].split(","))
+    return names
+
+
+def test_every_log_column_is_documented(tmp_path: Path) -> None:
+    closed, opened = tmp_path / "closed", tmp_path / "open"
+    assert simulate(tmp_path, "--end-mm", "0", "0", "5", "--out", str(closed)).exit_code == 0
+    assert simulate(tmp_path, "--open-loop", "push", "--depth-mm", "2", "--out", str(opened)).exit_code == 0
+    logged = set(pl.read_parquet(closed / "log.parquet").columns)
+    logged |= set(pl.read_parquet(opened / "log.parquet").columns)
+    documented = _documented_columns()
+    assert logged - documented == set(), "columns of log.parquet missing from docs/outputs.md"
+    assert documented - logged == set(), "docs/outputs.md documents columns no log has"
 
 
 def test_a_failing_simulation_keeps_the_steps_made_so_far(
@@ -248,25 +332,3 @@ def test_ctrl_c_leaves_the_steps_so_far_and_a_summary_marked_interrupted(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["steps_completed"] == 12
     assert (out / "scene.toml").is_file()
-
-
-def _documented_columns() -> set[str]:
-    text = (Path(__file__).parents[1] / "docs" / "outputs.md").read_text(encoding="utf-8")
-    section = text.split("## `log.parquet`", 1)[1].split("\n## ", 1)[0]
-    names: set[str] = set()
-    for line in section.splitlines():
-        cells = line.split("|")
-        if len(cells) > 2 and cells[1].strip().startswith("`"):
-            names.update(name.strip().strip("`") for name in cells[1].split(","))
-    return names
-
-
-def test_every_log_column_is_documented(tmp_path: Path) -> None:
-    closed, opened = tmp_path / "closed", tmp_path / "open"
-    assert simulate(tmp_path, "--end-mm", "0", "0", "5", "--out", str(closed)).exit_code == 0
-    assert simulate(tmp_path, "--open-loop", "push", "--depth-mm", "2", "--out", str(opened)).exit_code == 0
-    logged = set(pl.read_parquet(closed / "log.parquet").columns)
-    logged |= set(pl.read_parquet(opened / "log.parquet").columns)
-    documented = _documented_columns()
-    assert logged - documented == set(), "columns of log.parquet missing from docs/outputs.md"
-    assert documented - logged == set(), "docs/outputs.md documents columns no log has"

@@ -19,7 +19,7 @@ import itertools
 import math
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import polars as pl
 
@@ -76,6 +76,9 @@ class Recipe:
         record["kinds"] = None if self.kinds is None else list(self.kinds)
         return record
 
+
+# The preset names as a type (the command line offers them as choices); a test keeps it equal to PRESETS.
+PresetName = Literal["paper", "steer"]
 
 PRESETS: dict[str, Recipe] = {
     "paper": Recipe("paper", hidden=(25,), ridge=(0.0,), kinds=("straight",)),

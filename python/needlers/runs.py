@@ -27,7 +27,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 import polars as pl
@@ -48,9 +48,14 @@ from needlers.trajectories import FOAM_DEPTH_M, Trajectory, curved, straight
 
 __all__ = [
     "CONTROLLERS",
+    "LATERAL_AXES",
     "OPEN_LOOP_MODES",
     "TRAJECTORY_KINDS",
+    "ControllerName",
+    "LateralAxis",
+    "OpenLoopMode",
     "RunSummary",
+    "TrajectoryKind",
     "default_run_folder",
     "load_controller",
     "open_loop_plan",
@@ -61,9 +66,14 @@ __all__ = [
     "trajectory_from_mm",
 ]
 
-CONTROLLERS: tuple[str, ...] = ("inverse", "elm")
-OPEN_LOOP_MODES: tuple[str, ...] = ("push", "offset", "pivot", "retract")
-TRAJECTORY_KINDS: tuple[str, ...] = ("straight", "curved")
+ControllerName = Literal["inverse", "elm"]
+OpenLoopMode = Literal["push", "offset", "pivot", "retract"]
+TrajectoryKind = Literal["straight", "curved"]
+LateralAxis = Literal["x", "y"]
+CONTROLLERS: tuple[str, ...] = get_args(ControllerName)
+OPEN_LOOP_MODES: tuple[str, ...] = get_args(OpenLoopMode)
+TRAJECTORY_KINDS: tuple[str, ...] = get_args(TrajectoryKind)
+LATERAL_AXES: tuple[str, ...] = get_args(LateralAxis)
 RUNS_DIR = Path("runs")
 RUN_FILES = ("log.parquet", "scene.toml", "summary.json", "tip_path.png")
 _MM = 1e3

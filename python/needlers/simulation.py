@@ -88,14 +88,15 @@ class StepReport:
         return cls(**d)
 
 
-def read_scene_file(path: str | Path) -> str:
-    """Text of a scene TOML file, or of a packaged scene by name (``"thin-needle"``) when no such file exists.
+def read_scene_file(scene: str | Path) -> str:
+    """Text of the scene TOML file ``scene``, or of a packaged scene by name (``"thin-needle"``) when no such
+    file exists.
 
     A missing or unreadable file is a :class:`ConfigError` naming it and the packaged scenes.
     """
-    file = Path(path)
+    file = Path(scene)
     if not file.exists():
-        builtin = builtin_scene_text(str(path))
+        builtin = builtin_scene_text(str(scene))
         if builtin is not None:
             return builtin
     try:
@@ -103,7 +104,8 @@ def read_scene_file(path: str | Path) -> str:
     except OSError as error:
         names = ", ".join(BUILTIN_SCENES)
         raise ConfigError(
-            f"cannot read scene file {str(path)!r}: {error.strerror or error} (packaged scenes: {names})"
+            f"`scene`: cannot read scene file {str(scene)!r}: {error.strerror or error} "
+            f"(packaged scenes: {names})"
         ) from error
 
 

@@ -23,6 +23,8 @@ app = typer.Typer(
     no_args_is_help=True,
     pretty_exceptions_show_locals=False,
     add_completion=False,
+    cls=_errors.NeedlersGroup,
+    rich_markup_mode=None,  # plain help: switches without a type, choices and metavars as declared
 )
 app.command(name="simulate")(simulate)
 app.command(name="press")(press)

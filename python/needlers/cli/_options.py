@@ -1,4 +1,4 @@
-"""Help texts shared by several commands."""
+"""Help texts and flag names shared by several commands."""
 
 from __future__ import annotations
 
@@ -8,3 +8,6 @@ SCENE_HELP = (
 ALLOW_SCENE_MISMATCH_HELP = (
     "Use an ELM trained on another scene than this run's (a warning instead of an error)."
 )
+
+# Library parameters of a run with a model named otherwise than their flags (errors name the flag).
+MODEL_RUN_FLAGS = {"path": "--model", "model_path": "--model", "scene_toml": "--scene"}

@@ -36,9 +36,14 @@ def convergence(
         Path | None, typer.Option(help="Output folder (default runs/<timestamp>-convergence-<scene>).")
     ] = None,
     quick: Annotated[
-        bool, typer.Option(help="Cheap cases: 20 mm pivot, 25 mm insertions (a smoke test, not a study).")
+        bool,
+        typer.Option(
+            "--quick", help="Cheap cases: 20 mm pivot, 25 mm insertions (a smoke test, not a study)."
+        ),
     ] = False,
-    overwrite: Annotated[bool, typer.Option(help="Write into a non-empty output folder.")] = False,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Write into a non-empty output folder.")
+    ] = False,
 ) -> None:
     """Run the convergence cases (pivot, lateral Jacobians, curved insertion) at each resolution level
     and write table.md, convergence.png, convergence.parquet and scene.toml."""

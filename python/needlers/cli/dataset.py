@@ -15,9 +15,14 @@ from needlers.dataset import info as column_info
 from needlers.dataset import load_manifest
 from needlers.dataset import validate as find_problems
 
-app = typer.Typer(help="Inspect and check dataset folders.", no_args_is_help=True, add_completion=False)
+app = typer.Typer(
+    help="Inspect and check dataset folders.",
+    no_args_is_help=True,
+    add_completion=False,
+    rich_markup_mode=None,
+)
 
-_Folder = Annotated[Path, typer.Argument(help="Dataset folder (holding _manifest.json).")]
+_Folder = Annotated[Path, typer.Argument(metavar="FOLDER", help="Dataset folder (holding _manifest.json).")]
 
 
 def _number(value: float | None) -> str:

@@ -19,7 +19,7 @@ from rich.progress import (
 )
 
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
+from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP
 from needlers.errors import InvalidParameterError
 from needlers.evaluate import EvaluationSummary, check_controllers
 from needlers.evaluate import evaluate as run_evaluate
@@ -86,7 +86,8 @@ def evaluate(
     straight_grid: Annotated[
         str | None,
         typer.Option(
-            help="Straight endpoint grid NXxNY (default: the scene's, 15x7); curves keep the scene's pitch."
+            metavar="NXxNY",
+            help="Straight endpoint grid (default: the scene's, 15x7); curves keep the scene's pitch.",
         ),
     ] = None,
     curved_count: Annotated[
@@ -95,10 +96,17 @@ def evaluate(
     limit: Annotated[
         int | None, typer.Option(help="Only the first N trajectories of each set (quick runs).")
     ] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace runs made with another scene or model.")] = False,
-    allow_scene_mismatch: Annotated[bool, typer.Option(help=ALLOW_SCENE_MISMATCH_HELP)] = False,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace runs made with another scene or model.")
+    ] = False,
+    allow_scene_mismatch: Annotated[
+        bool, typer.Option("--allow-scene-mismatch", help=ALLOW_SCENE_MISMATCH_HELP)
+    ] = False,
     controllers: Annotated[
-        str, typer.Option(help="Controllers to run, comma-separated: inverse, elm or both.")
+        str,
+        typer.Option(
+            metavar="inverse,elm", help="Controllers to run, comma-separated: inverse, elm or both."
+        ),
     ] = "inverse,elm",
     paths: Annotated[
         Path | None,
@@ -117,7 +125,7 @@ def evaluate(
         raise typer.BadParameter(str(error), param_hint="--controllers") from error
     console = Console()
     progress, on_run = progress_bar(console)
-    with exit_on_error():
+    with exit_on_error(aliases=MODEL_RUN_FLAGS):
         scene_text = read_scene_file(scene) if scene is not None else None
         path_set = read_paths(paths, scene_toml=scene_text) if paths is not None else []
         with progress:

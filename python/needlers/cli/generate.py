@@ -30,7 +30,7 @@ def _grid(text: str | None) -> tuple[int, int] | None:
 
 def generate(
     name: Annotated[
-        str, typer.Argument(help="Dataset name; the folder is datasets/<name> unless --out.")
+        str, typer.Argument(metavar="NAME", help="Dataset name; the folder is datasets/<name> unless --out.")
     ] = "training",
     noise_mm: Annotated[
         float, typer.Option(help="Half-width of the uniform target noise per axis, in mm.")
@@ -43,10 +43,11 @@ def generate(
     workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
     out: Annotated[Path | None, typer.Option(help="Output folder (default datasets/<name>).")] = None,
     overwrite: Annotated[
-        bool, typer.Option(help="Replace a folder made with another configuration.")
+        bool, typer.Option("--overwrite", help="Replace a folder made with another configuration.")
     ] = False,
     grid: Annotated[
-        str | None, typer.Option(help="Endpoint grid counts NXxNY (default: the scene's, 15x7).")
+        str | None,
+        typer.Option(metavar="NXxNY", help="Endpoint grid counts (default: the scene's, 15x7)."),
     ] = None,
     depth_mm: Annotated[
         float | None, typer.Option(help="Endpoint depth in mm (default: the scene's, 110).")

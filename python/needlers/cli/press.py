@@ -8,6 +8,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from needlers.cli._errors import exit_on_error
 from needlers.press import PressMode
 from needlers.press import press as run_press
 
@@ -15,21 +16,20 @@ from needlers.press import press as run_press
 def press(
     depth_mm: Annotated[float, typer.Option(help="Platen displacement into the foam [mm].")] = 1.0,
     mode: Annotated[
-        str, typer.Option(help="'unconfined' (lubricated platens) or 'confined' (frictionless side walls).")
+        PressMode,
+        typer.Option(help="unconfined: lubricated platens; confined: frictionless side walls."),
     ] = "unconfined",
     corotational: Annotated[
-        bool, typer.Option(help="Solve the co-rotational (nonlinear) equilibrium.")
+        bool, typer.Option("--corotational", help="Solve the co-rotational (nonlinear) equilibrium.")
     ] = False,
     young_pa: Annotated[float, typer.Option(help="Young's modulus of the foam [Pa].")] = 30e3,
     poisson: Annotated[float, typer.Option(help="Poisson's ratio of the foam.")] = 0.45,
 ) -> None:
     """Press the top face of the built-in default foam and report the reaction force and stiffness."""
-    if mode not in ("unconfined", "confined"):
-        raise typer.BadParameter(f"expected 'unconfined' or 'confined', got {mode!r}", param_hint="--mode")
-    chosen: PressMode = "confined" if mode == "confined" else "unconfined"
-    result = run_press(
-        mode=chosen, depth_m=depth_mm * 1e-3, corotational=corotational, young_pa=young_pa, poisson=poisson
-    )
+    with exit_on_error(aliases={"depth_m": "--depth-mm / 1000"}):
+        result = run_press(
+            mode=mode, depth_m=depth_mm * 1e-3, corotational=corotational, young_pa=young_pa, poisson=poisson
+        )
     table = Table(title=f"Foam press ({result.mode}, {result.node_count} nodes, {result.tet_count} tets)")
     table.add_column("quantity")
     table.add_column("value", justify="right")

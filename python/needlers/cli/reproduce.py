@@ -22,7 +22,8 @@ def reproduce(
     ),
     workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
     quick: Annotated[
-        bool, typer.Option(help="Coarse mesh, 3x2 shallow trajectories and 4 curves: a smoke test.")
+        bool,
+        typer.Option("--quick", help="Coarse mesh, 3x2 shallow trajectories and 4 curves: a smoke test."),
     ] = False,
     dataset: Annotated[
         Path | None,
@@ -35,7 +36,7 @@ def reproduce(
         typer.Option(help=SCENE_HELP),
     ] = None,
     overwrite: Annotated[
-        bool, typer.Option(help="Regenerate a dataset folder made with another configuration.")
+        bool, typer.Option("--overwrite", help="Regenerate a dataset folder made with another configuration.")
     ] = False,
 ) -> None:
     """Generate the training dataset, train the default recipe's ELM and the paper's configuration, evaluate

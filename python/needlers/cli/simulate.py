@@ -10,14 +10,20 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from needlers.cli._applies import refuse_unused
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, SCENE_HELP
+from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP
 from needlers.paths import read_path
-from needlers.runs import RunSummary, default_run_folder
+from needlers.runs import (
+    ControllerName,
+    LateralAxis,
+    OpenLoopMode,
+    RunSummary,
+    TrajectoryKind,
+    default_run_folder,
+)
 from needlers.runs import simulate as run_simulate
 from needlers.simulation import read_scene_file
-
-_DEFAULT_END_MM = (0.0, 0.0, 110.0)
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -52,8 +58,40 @@ def _print_summary(console: Console, summary: RunSummary) -> None:
     console.print(f"run folder: {summary.out}{extra}", highlight=False)
 
 
+def _unused_options(
+    open_loop: OpenLoopMode | None, controller: str, trajectory: str, path: Path | None, noise_mm: float
+) -> dict[str, str]:
+    """The options the chosen run does not use -> why (naming the flag that decides)."""
+    if open_loop is not None:
+        scripted = f"to --open-loop {open_loop}: the base motion is scripted, no controller steers"
+        unused = dict.fromkeys(
+            ("controller", "model", "allow_scene_mismatch", "trajectory", "path", "end_mm", "amplitude_mm"),
+            scripted,
+        )
+        unused.update(noise_mm=scripted, seed=scripted)
+        if open_loop in ("push", "retract"):
+            lateral = f"to --open-loop {open_loop}: it moves the base along its axis only"
+            unused.update(axis=lateral, lateral_mm=lateral)
+        return unused
+    closed = "without --open-loop: a closed-loop run goes to the end of --end-mm"
+    unused = {"depth_mm": closed, "lateral_mm": closed}
+    if controller != "elm":
+        unused.update(dict.fromkeys(("model", "allow_scene_mismatch"), f"to --controller {controller}"))
+    if path is not None:
+        whole = "with --path: the file gives the whole path"
+        unused.update(dict.fromkeys(("trajectory", "end_mm", "amplitude_mm", "axis"), whole))
+    elif trajectory != "curved":
+        unused.update(dict.fromkeys(("amplitude_mm", "axis"), f"to --trajectory {trajectory} (no curve)"))
+    if noise_mm == 0.0:
+        unused["seed"] = "with --noise-mm 0 (no target noise to seed)"
+    return unused
+
+
 def simulate(
-    controller: Annotated[str, typer.Option(help="'inverse' (FE inverse controller) or 'elm'.")] = "inverse",
+    ctx: typer.Context,
+    controller: Annotated[
+        ControllerName, typer.Option(help="inverse: the FE inverse controller; elm: a trained ELM.")
+    ] = "inverse",
     model: Annotated[
         Path | None,
         typer.Option(
@@ -61,7 +99,9 @@ def simulate(
             "(default: the package's pretrained model, trained on the default scene)."
         ),
     ] = None,
-    trajectory: Annotated[str, typer.Option(help="'straight' or 'curved' (sine overlay).")] = "straight",
+    trajectory: Annotated[
+        TrajectoryKind, typer.Option(help="straight, or curved (a sine overlay).")
+    ] = "straight",
     path: Annotated[
         Path | None,
         typer.Option(
@@ -71,14 +111,15 @@ def simulate(
         ),
     ] = None,
     end_mm: Annotated[
-        tuple[float, float, float], typer.Option(help="Trajectory end point X Y Z in mm (z into the foam).")
-    ] = _DEFAULT_END_MM,
-    amplitude_mm: Annotated[float, typer.Option(help="Sine amplitude of a curved trajectory, mm.")] = 10.0,
+        tuple[float, float, float],
+        typer.Option(metavar="X Y Z", help="Trajectory end point, three numbers in mm (z into the foam)."),
+    ] = (0.0, 0.0, 110.0),
+    amplitude_mm: Annotated[float, typer.Option(help="Sine amplitude of a curved trajectory [mm].")] = 10.0,
     axis: Annotated[
-        str, typer.Option(help="Lateral axis 'x' or 'y' (curve overlay, open-loop motion).")
+        LateralAxis, typer.Option(help="Lateral axis of the curve overlay or of the open-loop offset/pivot.")
     ] = "x",
     noise_mm: Annotated[
-        float, typer.Option(help="Half-width of the uniform target noise per axis, mm.")
+        float, typer.Option(help="Half-width of the uniform target noise per axis [mm].")
     ] = 0.0,
     seed: Annotated[int, typer.Option(help="Seed of the target noise.")] = 0,
     scene: Annotated[
@@ -87,25 +128,29 @@ def simulate(
     ] = None,
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<timestamp>-<run>).")] = None,
     open_loop: Annotated[
-        str | None,
-        typer.Option(help="Scripted base motion instead of a controller: push, offset, pivot or retract."),
+        OpenLoopMode | None,
+        typer.Option(help="Scripted base motion instead of a controller (see the README)."),
     ] = None,
-    depth_mm: Annotated[float, typer.Option(help="Open loop: tip depth reached by the push, mm.")] = 30.0,
+    depth_mm: Annotated[float, typer.Option(help="Open loop: tip depth reached by the push [mm].")] = 30.0,
     lateral_mm: Annotated[
-        float, typer.Option(help="Open loop: lateral base travel of offset (during) or pivot (after), mm.")
+        float, typer.Option(help="Open loop: lateral base travel of offset (during) or pivot (after) [mm].")
     ] = 2.0,
     snapshots: Annotated[
-        int, typer.Option(help="Write ParaView snapshots every N steps into <out>/snapshots (0: none).")
+        int,
+        typer.Option(
+            help="Write ParaView snapshots of step 0 and every N steps into <out>/snapshots (0: none)."
+        ),
     ] = 0,
-    overwrite: Annotated[bool, typer.Option(help="Write into a non-empty run folder.")] = False,
-    allow_scene_mismatch: Annotated[bool, typer.Option(help=ALLOW_SCENE_MISMATCH_HELP)] = False,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Write into a non-empty run folder.")
+    ] = False,
+    allow_scene_mismatch: Annotated[
+        bool, typer.Option("--allow-scene-mismatch", help=ALLOW_SCENE_MISMATCH_HELP)
+    ] = False,
 ) -> None:
     """Simulate one needle insertion and write log.parquet, scene.toml, summary.json and tip_path.png."""
+    refuse_unused(ctx, _unused_options(open_loop, controller, trajectory, path, noise_mm))
     console = Console()
-    if path is not None and (trajectory != "straight" or end_mm != _DEFAULT_END_MM or amplitude_mm != 10.0):
-        raise typer.BadParameter(
-            "--path gives the whole path; drop --trajectory, --end-mm and --amplitude-mm", param_hint="--path"
-        )
     kind = "path" if path is not None else trajectory
     label = f"open-{open_loop}" if open_loop is not None else f"{controller}-{kind}"
     folder = out if out is not None else default_run_folder(label)
@@ -125,7 +170,7 @@ def simulate(
             progress.start()
         progress.update(task, completed=done, total=total)
 
-    with exit_on_error():
+    with exit_on_error(aliases=MODEL_RUN_FLAGS):
         scene_text = read_scene_file(scene) if scene is not None else None
         chosen = trajectory if path is None else read_path(path, scene_toml=scene_text)
         try:
@@ -150,5 +195,6 @@ def simulate(
                 allow_scene_mismatch=allow_scene_mismatch,
             )
         finally:
-            progress.stop()
+            if progress.live.is_started:  # a display never started would print an empty line
+                progress.stop()
     _print_summary(console, summary)

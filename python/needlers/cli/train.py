@@ -10,10 +10,13 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from needlers.cli._applies import refuse_unused
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP
 from needlers.dagger import DaggerRound, train_with_dagger
-from needlers.recipes import PRESETS, resolve_recipe, train_recipe
+from needlers.dataset.split import SplitBy
+from needlers.elm import Activation
+from needlers.recipes import PresetName, resolve_recipe, train_recipe
 from needlers.simulation import read_scene_file
 from needlers.training import PAPER_TEST_RMSE_MM, TrainResult
 
@@ -63,27 +66,32 @@ def _print_validation(console: Console, result: TrainResult) -> None:
 
 
 def train(
+    ctx: typer.Context,
     dataset_folder: Annotated[
         Path,
         typer.Argument(
-            help="Dataset folder (shards + manifest).", exists=True, file_okay=False, dir_okay=True
+            metavar="FOLDER",
+            help="Dataset folder (shards + manifest).",
+            exists=True,
+            file_okay=False,
+            dir_okay=True,
         ),
     ],
     out: Annotated[
         Path, typer.Option(help="Model path without suffix; writes <out>.npz and <out>.json.")
     ] = Path("models/elm"),
     preset: Annotated[
-        str,
+        PresetName,
         typer.Option(
-            help="'paper' (25 sigmoid neurons, straight rows, one fit) or 'steer' (hidden size and ridge "
-            "chosen on held-out trajectories, inputs clipped to the training range)."
+            help="paper: 25 sigmoid neurons, straight rows, one fit; steer: hidden size and ridge "
+            "chosen on held-out trajectories, inputs clipped to the training range."
         ),
     ] = "paper",
     hidden: Annotated[
         int | None, typer.Option(help="Hidden neurons (overrides the preset; no search).", min=1)
     ] = None,
     activation: Annotated[
-        str | None, typer.Option(help="'sigmoid', 'tanh' or 'relu' (overrides the preset).")
+        Activation | None, typer.Option(help="Hidden activation (overrides the preset).")
     ] = None,
     ridge: Annotated[
         float | None,
@@ -92,8 +100,8 @@ def train(
     seed: Annotated[int, typer.Option(help="Seed of the hidden layer and of the splits.", min=0)] = 0,
     test_fraction: Annotated[float, typer.Option(help="Share held out for testing.")] = 0.1,
     split: Annotated[
-        str | None,
-        typer.Option(help="Test split by 'row' (as the paper) or by 'trajectory' (overrides the preset)."),
+        SplitBy | None,
+        typer.Option(help="Test split by row (as the paper) or by trajectory (overrides the preset)."),
     ] = None,
     clip_inputs: Annotated[
         bool | None,
@@ -124,8 +132,9 @@ def train(
     ] = None,
 ) -> None:
     """Train the ELM command predictor and report train/test RMSE per axis."""
-    if preset not in PRESETS:
-        raise typer.BadParameter(f"expected one of {list(PRESETS)}, got {preset!r}", param_hint="--preset")
+    if dagger_rounds == 0:
+        why = "without --dagger-rounds N > 0 (no DAgger rollouts)"
+        refuse_unused(ctx, dict.fromkeys(("dagger_trajectories", "dagger_curves", "workers", "scene"), why))
     console = Console()
 
     def on_round(outcome: DaggerRound) -> None:
@@ -152,11 +161,6 @@ def train(
             clip_inputs=clip_inputs,
         )
         if dagger_rounds == 0:
-            if dagger_trajectories is not None or dagger_curves or scene is not None:
-                raise typer.BadParameter(
-                    "--dagger-trajectories, --dagger-curves and --scene apply to DAgger rounds",
-                    param_hint="--dagger-rounds",
-                )
             result = train_recipe(dataset_folder, recipe, seed=seed, test_fraction=test_fraction)
         else:
             result = train_with_dagger(
