@@ -150,4 +150,4 @@ def test_user_paths_are_a_third_set_and_an_edited_path_runs_again(model_path: Pa
     bad = tmp_path / "deep.csv"
     pl.DataFrame({"x": [0.0, 0.0], "y": [0.0, 0.0], "z": [0.0, 500.0]}).write_csv(bad)
     refused = runner.invoke(app, [*args, "--paths", str(bad), "--out", str(tmp_path / "other")])
-    assert refused.exit_code == 1 and "deep.csv" in refused.output and "leaves the foam" in refused.output
+    assert refused.exit_code == 2 and "deep.csv" in refused.output and "leaves the foam" in refused.output

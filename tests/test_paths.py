@@ -237,13 +237,19 @@ def test_simulate_cli_runs_a_path_file(tmp_path: Path) -> None:
     log = pl.read_parquet(out / "log.parquet")
     assert log["target_z_mm"][-1] == pytest.approx(12.0)
 
-    both = runner.invoke(app, ["simulate", "--scene", scene, "--path", str(file), "--trajectory", "curved"])
-    assert both.exit_code != 0 and "--path" in both.output and "--trajectory" in both.output
+    for extra in (["--trajectory", "curved"], ["--end-mm", "1", "0", "9"], ["--axis", "y"]):
+        both = runner.invoke(app, ["simulate", "--scene", scene, "--path", str(file), *extra])
+        assert both.exit_code == 2, both.output
+        assert both.output.startswith(f"error: {extra[0]} does not apply with --path"), both.output
+    scripted = runner.invoke(app, ["simulate", "--scene", scene, "--open-loop", "push", "--path", str(file)])
+    assert scripted.exit_code == 2
+    assert scripted.output.startswith("error: --path does not apply to --open-loop push"), scripted.output
     outside = write_csv(
         tmp_path / "wide.csv", np.array([[0.0, 0.0, 0.0], [30.0, 0.0, 6.0], [60.0, 0.0, 12.0]])
     )
     refused = runner.invoke(
         app, ["simulate", "--scene", scene, "--path", str(outside), "--out", str(tmp_path / "x")]
     )
-    assert refused.exit_code == 1 and "leaves the foam" in refused.output and "wide.csv" in refused.output
+    assert refused.exit_code == 2 and "leaves the foam" in refused.output and "wide.csv" in refused.output
+    assert refused.output.startswith("error: --path file"), refused.output
     assert not (tmp_path / "x").exists()

@@ -435,24 +435,27 @@ class ELMRegressor:
         return npz_path, json_path
 
     @classmethod
-    def load(cls, path: str | Path) -> ELMRegressor:
-        """Read a model written by :meth:`save` (no pickle is ever loaded)."""
+    def load(cls, path: str | Path, *, parameter: str = "path") -> ELMRegressor:
+        """Read a model written by :meth:`save` (no pickle is ever loaded).
+
+        Errors name ``path`` as ``parameter`` (a caller passing its own argument names it so)."""
         npz_path, json_path = cls.paths(path)
-        _check_model_files(Path(path), npz_path, json_path)
+        _check_model_files(Path(path), npz_path, json_path, parameter)
         try:
             metadata = json.loads(json_path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as error:
             raise InvalidParameterError(
-                f"`path`: {str(json_path)!r} is not a needlers model description: not valid JSON ({error})"
+                f"`{parameter}`: {str(json_path)!r} is not a needlers model description: "
+                f"not valid JSON ({error})"
             ) from None
         if not isinstance(metadata, dict) or metadata.get("format") != FORMAT_NAME:
             raise InvalidParameterError(
-                f"`path`: {str(json_path)!r} is not a needlers model description "
+                f"`{parameter}`: {str(json_path)!r} is not a needlers model description "
                 f'(no "format": "{FORMAT_NAME}" entry){_MODEL_FILES}'
             )
         if metadata.get("format_version") != FORMAT_VERSION:
             raise InvalidParameterError(
-                f"`path`: {str(json_path)!r} has format_version {metadata.get('format_version')!r}, "
+                f"`{parameter}`: {str(json_path)!r} has format_version {metadata.get('format_version')!r}, "
                 f"this package reads {FORMAT_VERSION}"
             )
         try:
@@ -466,16 +469,18 @@ class ELMRegressor:
             inputs = [str(c["name"]) for c in metadata["input_columns"]]
             outputs = [str(c["name"]) for c in metadata["output_columns"]]
         except (KeyError, TypeError) as error:
-            raise InvalidParameterError(f"`path`: {str(json_path)!r} lacks the entry {error}") from None
+            raise InvalidParameterError(
+                f"`{parameter}`: {str(json_path)!r} lacks the entry {error}"
+            ) from None
 
-        arrays = _read_model_arrays(npz_path)
+        arrays = _read_model_arrays(npz_path, parameter)
         missing = [key for key in _ARRAY_KEYS if key not in arrays]
         ranges = [key for key in _RANGE_KEYS if key in arrays]
         if (ranges and len(ranges) != len(_RANGE_KEYS)) or (model.clip_inputs and not ranges):
             missing += [key for key in _RANGE_KEYS if key not in arrays]
         if missing:
             raise InvalidParameterError(
-                f"`path`: {str(npz_path)!r} is not a needlers model: it lacks the arrays {missing}"
+                f"`{parameter}`: {str(npz_path)!r} is not a needlers model: it lacks the arrays {missing}"
             )
         n_in, n_out, hidden = len(inputs), len(outputs), model.hidden
         expected = {
@@ -492,7 +497,8 @@ class ELMRegressor:
             array = arrays[key]
             if array.dtype != np.float64 or array.shape != shape or not np.all(np.isfinite(array)):
                 raise InvalidParameterError(
-                    f"`path`: array {key!r} in {str(npz_path)!r} must be finite float64 of shape {shape}, "
+                    f"`{parameter}`: array {key!r} in {str(npz_path)!r} must be finite float64 "
+                    f"of shape {shape}, "
                     f"got {array.dtype} {array.shape}"
                 )
         model.input_columns = _column_names("input_columns", inputs, n_in, "x")
@@ -505,38 +511,41 @@ class ELMRegressor:
 _MODEL_FILES = "; a model is a <name>.npz + <name>.json pair written by `needlers train`"
 
 
-def _check_model_files(given: Path, npz_path: Path, json_path: Path) -> None:
+def _check_model_files(given: Path, npz_path: Path, json_path: Path, parameter: str) -> None:
     """Both files of the model at ``given`` exist, or an error saying which is missing or why ``given`` is
     not a model."""
     if given.is_file() and given.suffix not in (".npz", ".json"):
         raise InvalidParameterError(
-            f"`path`: {str(given)!r} is not a needlers model{_MODEL_FILES} (pass either file, or <name>)"
+            f"`{parameter}`: {str(given)!r} is not a needlers model{_MODEL_FILES} "
+            "(pass either file, or <name>)"
         )
     present = [file for file in (npz_path, json_path) if file.is_file()]
     if not present:
         raise InvalidParameterError(
-            f"`path`: no model at {str(given)!r}: neither {str(npz_path)!r} nor {str(json_path)!r} exists"
+            f"`{parameter}`: no model at {str(given)!r}: "
+            f"neither {str(npz_path)!r} nor {str(json_path)!r} exists"
             f"{_MODEL_FILES}"
         )
     for file in (npz_path, json_path):
         if file not in present:
             raise InvalidParameterError(
-                f"`path`: {str(file)!r} does not exist: {str(present[0])!r} alone is not a needlers model"
+                f"`{parameter}`: {str(file)!r} does not exist: "
+                f"{str(present[0])!r} alone is not a needlers model"
                 f"{_MODEL_FILES}"
             )
 
 
-def _read_model_arrays(npz_path: Path) -> dict[str, np.ndarray[Any, Any]]:
+def _read_model_arrays(npz_path: Path, parameter: str) -> dict[str, np.ndarray[Any, Any]]:
     """The model arrays stored in ``npz_path`` (never unpickling anything)."""
     try:
         stored = np.load(npz_path, allow_pickle=False)
     except (OSError, ValueError, zipfile.BadZipFile) as error:
         raise InvalidParameterError(
-            f"`path`: {str(npz_path)!r} is not a needlers model: not a NumPy .npz archive ({error})"
+            f"`{parameter}`: {str(npz_path)!r} is not a needlers model: not a NumPy .npz archive ({error})"
         ) from None
     if not isinstance(stored, np.lib.npyio.NpzFile):
         raise InvalidParameterError(
-            f"`path`: {str(npz_path)!r} is not a needlers model: a single array, not a .npz archive"
+            f"`{parameter}`: {str(npz_path)!r} is not a needlers model: a single array, not a .npz archive"
         )
     arrays: dict[str, np.ndarray[Any, Any]] = {}
     with stored:
@@ -547,7 +556,8 @@ def _read_model_arrays(npz_path: Path) -> dict[str, np.ndarray[Any, Any]]:
                 arrays[key] = stored[key]
             except (OSError, ValueError, zipfile.BadZipFile):  # corrupt, or objects needing unpickling
                 raise InvalidParameterError(
-                    f"`path`: {str(npz_path)!r} is not a needlers model: its array {key!r} is not stored "
+                    f"`{parameter}`: {str(npz_path)!r} is not a needlers model: "
+                    f"its array {key!r} is not stored "
                     "as plain numbers (a model holds float64 arrays only)"
                 ) from None
     return arrays

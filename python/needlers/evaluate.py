@@ -444,7 +444,7 @@ def evaluate(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
     chosen = check_controllers(controllers)
-    model = ELMRegressor.load(model_path)
+    model = ELMRegressor.load(model_path, parameter="model_path")
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
     npz_path, json_path = ELMRegressor.paths(model_path)
     sim = Simulator(scene_toml)

@@ -150,7 +150,7 @@ def load_controller(
         return "inverse"
     if model_path is None:
         model_path = pretrained_model_path()
-    model = ELMRegressor.load(model_path)
+    model = ELMRegressor.load(model_path, parameter="model_path")
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
     if scene_text is not None:
         check_model_scene(

@@ -10,4 +10,4 @@ ALLOW_SCENE_MISMATCH_HELP = (
 )
 
 # Library parameters of a run with a model named otherwise than their flags (errors name the flag).
-MODEL_RUN_FLAGS = {"path": "--model", "model_path": "--model", "scene_toml": "--scene"}
+MODEL_RUN_FLAGS = {"model_path": "--model", "scene_toml": "--scene"}

@@ -125,7 +125,7 @@ def evaluate(
         raise typer.BadParameter(str(error), param_hint="--controllers") from error
     console = Console()
     progress, on_run = progress_bar(console)
-    with exit_on_error(aliases=MODEL_RUN_FLAGS):
+    with exit_on_error(aliases={**MODEL_RUN_FLAGS, "path": "--paths"}):
         scene_text = read_scene_file(scene) if scene is not None else None
         path_set = read_paths(paths, scene_toml=scene_text) if paths is not None else []
         with progress:
