@@ -110,8 +110,8 @@ def test_another_model_is_refused_unless_overwrite(model_path: Path, tmp_path: P
 
 def test_evaluate_cli_rejects_a_missing_model(tmp_path: Path) -> None:
     result = runner.invoke(app, ["evaluate", "--model", str(tmp_path / "nope"), "--out", str(tmp_path / "r")])
-    assert result.exit_code == 1
-    assert "does not exist" in result.output and "Traceback" not in result.output
+    assert result.exit_code == 2
+    assert "--model" in result.output and "no model at" in result.output and "Traceback" not in result.output
 
 
 def test_evaluate_cli_rejects_a_bad_grid(model_path: Path, tmp_path: Path) -> None:
@@ -150,4 +150,4 @@ def test_user_paths_are_a_third_set_and_an_edited_path_runs_again(model_path: Pa
     bad = tmp_path / "deep.csv"
     pl.DataFrame({"x": [0.0, 0.0], "y": [0.0, 0.0], "z": [0.0, 500.0]}).write_csv(bad)
     refused = runner.invoke(app, [*args, "--paths", str(bad), "--out", str(tmp_path / "other")])
-    assert refused.exit_code == 1 and "deep.csv" in refused.output and "leaves the foam" in refused.output
+    assert refused.exit_code == 2 and "deep.csv" in refused.output and "leaves the foam" in refused.output

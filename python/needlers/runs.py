@@ -27,7 +27,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 import polars as pl
@@ -48,9 +48,14 @@ from needlers.trajectories import FOAM_DEPTH_M, Trajectory, curved, straight
 
 __all__ = [
     "CONTROLLERS",
+    "LATERAL_AXES",
     "OPEN_LOOP_MODES",
     "TRAJECTORY_KINDS",
+    "ControllerName",
+    "LateralAxis",
+    "OpenLoopMode",
     "RunSummary",
+    "TrajectoryKind",
     "default_run_folder",
     "load_controller",
     "open_loop_plan",
@@ -61,9 +66,14 @@ __all__ = [
     "trajectory_from_mm",
 ]
 
-CONTROLLERS: tuple[str, ...] = ("inverse", "elm")
-OPEN_LOOP_MODES: tuple[str, ...] = ("push", "offset", "pivot", "retract")
-TRAJECTORY_KINDS: tuple[str, ...] = ("straight", "curved")
+ControllerName = Literal["inverse", "elm"]
+OpenLoopMode = Literal["push", "offset", "pivot", "retract"]
+TrajectoryKind = Literal["straight", "curved"]
+LateralAxis = Literal["x", "y"]
+CONTROLLERS: tuple[str, ...] = get_args(ControllerName)
+OPEN_LOOP_MODES: tuple[str, ...] = get_args(OpenLoopMode)
+TRAJECTORY_KINDS: tuple[str, ...] = get_args(TrajectoryKind)
+LATERAL_AXES: tuple[str, ...] = get_args(LateralAxis)
 RUNS_DIR = Path("runs")
 RUN_FILES = ("log.parquet", "scene.toml", "summary.json", "tip_path.png")
 _MM = 1e3
@@ -140,7 +150,7 @@ def load_controller(
         return "inverse"
     if model_path is None:
         model_path = pretrained_model_path()
-    model = ELMRegressor.load(model_path)
+    model = ELMRegressor.load(model_path, parameter="model_path")
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
     if scene_text is not None:
         check_model_scene(
@@ -171,7 +181,8 @@ def report_row(report: StepReport) -> dict[str, Any]:
 
 
 class _Snapshots:
-    """Writes a snapshot every ``every`` steps and after the last one (``every`` = 0: never)."""
+    """Writes a snapshot of the initial state (step 0), every ``every`` steps and after the last one
+    (``every`` = 0: never)."""
 
     def __init__(self, folder: Path | None, every: int, sim: Simulator) -> None:
         if isinstance(every, bool) or not isinstance(every, int) or every < 0:
@@ -183,9 +194,20 @@ class _Snapshots:
             else None
         )
 
+    def _write(self, sim: Simulator, done: int) -> None:
+        if self.writer is not None:
+            positions = sim.needle_positions()
+            self.writer.write(
+                done, sim.time_s, sim.tissue_positions(), positions, sim.needle_internal_forces()
+            )
+
+    def initial(self, sim: Simulator) -> None:
+        """The state before the first step."""
+        self._write(sim, 0)
+
     def after_step(self, sim: Simulator, done: int, total: int) -> None:
-        if self.writer is not None and (done % self.every == 0 or done == total):
-            self.writer.write(done, sim.time_s, sim.tissue_positions(), sim.needle_positions())
+        if done % max(self.every, 1) == 0 or done == total:
+            self._write(sim, done)
 
     @property
     def count(self) -> int:
@@ -251,6 +273,10 @@ def run_closed_loop(
         record.snapshots = writer.count
         last[0] = time.perf_counter()
 
+    def start(sim: Simulator) -> None:
+        writer.initial(sim)
+        record.snapshots = writer.count
+
     run_insertion(
         trajectory,
         scene_toml=scene_toml,
@@ -259,6 +285,7 @@ def run_closed_loop(
         seed=seed,
         on_step=on_step,
         on_report=observe,
+        on_start=start,
     )
     return record
 
@@ -342,6 +369,8 @@ def run_open_loop(
         step_limit_m=sim.step_limit_m,
     )
     writer = _Snapshots(snapshot_folder, snapshots, sim)
+    writer.initial(sim)
+    record.snapshots = writer.count
     for k, (phase, displacement) in enumerate(plan):
         started = time.perf_counter()
         report = sim.step_command(displacement)

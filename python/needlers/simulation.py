@@ -88,14 +88,15 @@ class StepReport:
         return cls(**d)
 
 
-def read_scene_file(path: str | Path) -> str:
-    """Text of a scene TOML file, or of a packaged scene by name (``"thin-needle"``) when no such file exists.
+def read_scene_file(scene: str | Path) -> str:
+    """Text of the scene TOML file ``scene``, or of a packaged scene by name (``"thin-needle"``) when no such
+    file exists.
 
     A missing or unreadable file is a :class:`ConfigError` naming it and the packaged scenes.
     """
-    file = Path(path)
+    file = Path(scene)
     if not file.exists():
-        builtin = builtin_scene_text(str(path))
+        builtin = builtin_scene_text(str(scene))
         if builtin is not None:
             return builtin
     try:
@@ -103,7 +104,8 @@ def read_scene_file(path: str | Path) -> str:
     except OSError as error:
         names = ", ".join(BUILTIN_SCENES)
         raise ConfigError(
-            f"cannot read scene file {str(path)!r}: {error.strerror or error} (packaged scenes: {names})"
+            f"`scene`: cannot read scene file {str(scene)!r}: {error.strerror or error} "
+            f"(packaged scenes: {names})"
         ) from error
 
 
@@ -188,6 +190,11 @@ class Simulator:
     def needle_positions(self) -> FloatArray:
         """Needle node positions (elements + 1, 3) [m], base first, tip last."""
         return self._core.needle_positions()
+
+    def needle_internal_forces(self) -> FloatArray:
+        """Needle internal elastic loads (elements + 1, 6) at the current state: per node the force [N]
+        then the moment [N m], world frame, base first (the base row is minus the robot's reaction)."""
+        return self._core.needle_internal_forces()
 
     @property
     def lookahead_m(self) -> float:
