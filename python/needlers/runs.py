@@ -175,7 +175,7 @@ def report_row(report: StepReport) -> dict[str, Any]:
         "interface_gap_m": float(report.interface_gap_m),
         "solver_iterations": report.solver_iterations,
     }
-    for stage, seconds in report.timings.items():
+    for stage, seconds in report.timings.to_dict().items():
         row[f"{stage.removesuffix('_s')}_ms"] = float(seconds) * 1e3
     return row
 

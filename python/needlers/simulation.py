@@ -6,7 +6,6 @@ The physics runs in Rust (``needlers._core.Simulator``); this module checks inpu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,75 +16,26 @@ from needlers._arrays import FloatArray, vector3
 from needlers.errors import ConfigError
 from needlers.scenes import BUILTIN_SCENES, builtin_scene_text
 
-__all__ = ["Command", "Simulator", "StepReport", "read_scene_file"]
+__all__ = ["Command", "Simulator", "StageTimings", "StepReport", "read_scene_file"]
 
 
-@dataclass(frozen=True)
-class Command:
-    """One inverse-controller command.
-
-    ``displacement_m``: base translation for the step (m); ``status``: ``"solved"``, ``"fallback_scaled"`` or
-    ``"fallback_hold"``; ``time_s``: sensitivities plus QP (s); ``tip_jacobian`` (3, 3, m/m: ``dP_tip/dq``),
-    ``tip_direction_jacobian`` (3, 3, 1/m: ``dt_tip/dq``, the turn of the tip's unit direction) and
-    ``entry_jacobian`` (2, 3): the linearisation used; ``tip_error_m``: target minus the predicted tip (m).
-    """
-
-    displacement_m: FloatArray
-    status: str
-    time_s: float
-    qp_s: float
-    sensitivity_s: float
-    tip_error_m: FloatArray
-    predicted_tip_m: FloatArray
-    tip_jacobian: FloatArray
-    tip_direction_jacobian: FloatArray
-    entry_jacobian: FloatArray
-    entry_gap_m: FloatArray
-    active_rows: int
-
-    @classmethod
-    def _from(cls, d: dict[str, Any]) -> Command:
-        return cls(**d)
-
-
-@dataclass(frozen=True)
-class StepReport:
-    """What one step did: state at its end, active constraints, forces (N), residual (m), stage times (s).
-
-    ``lateral_force_n`` (3,): the tissue's net lateral force on the needle (N, world), the signed sum of the
-    forces whose magnitudes ``tip_lateral_force_n`` and ``shaft_lateral_force_n`` add up.
-    """
-
-    step: int
-    time_s: float
-    tip_position_m: FloatArray
-    tip_direction: FloatArray
-    base_position_m: FloatArray
-    base_rotation_wxyz: FloatArray
-    base_displacement_m: FloatArray
-    punctured: bool
-    punctured_this_step: bool
-    contact_blocks: int
-    cutting_blocks: int
-    shaft_blocks: int
-    coupling_points: int
-    rows: int
-    contact_force_n: float
-    tip_axial_force_n: float
-    tip_lateral_force_n: float
-    shaft_axial_force_n: float
-    shaft_lateral_force_n: float
-    lateral_force_n: FloatArray
-    max_bilateral_residual_m: float
-    interface_gap_m: float
-    solver_iterations: int
-    tissue_refactorized: bool
-    tissue_inverted_elements: int
-    timings: dict[str, float]
-
-    @classmethod
-    def _from(cls, d: dict[str, Any]) -> StepReport:
-        return cls(**d)
+# Typed results of the native step, frozen, one attribute per field (vectors and matrices as new NumPy
+# arrays on each access):
+#
+# - ``Command``: one inverse-controller command. ``displacement_m``: base translation for the step (m);
+#   ``status``: ``"solved"``, ``"fallback_scaled"`` or ``"fallback_hold"``; ``time_s``: sensitivities plus
+#   QP (s), ``qp_s`` and ``sensitivity_s`` its parts; ``tip_jacobian`` (3, 3, m/m: ``dP_tip/dq``),
+#   ``tip_direction_jacobian`` (3, 3, 1/m: ``dt_tip/dq``, the turn of the tip's unit direction),
+#   ``entry_jacobian`` (2, 3, m/m) and ``entry_gap_m`` (2,): the linearisation used, the gap being the
+#   needle wall's lateral offset at the entry point; ``tip_error_m``: target minus the predicted tip (m);
+#   ``predicted_tip_m``; ``active_rows``.
+# - ``StepReport``: what one step did: state at its end, active constraints, forces (N), largest
+#   bilateral residual (m), ``timings`` (a ``StageTimings``: seconds per stage, ``to_dict()``).
+#   ``lateral_force_n`` (3,): the tissue's net lateral force on the needle (N, world), the signed sum of
+#   the forces whose magnitudes ``tip_lateral_force_n`` and ``shaft_lateral_force_n`` add up.
+Command = _core.Command
+StepReport = _core.StepReport
+StageTimings = _core.StageTimings
 
 
 def read_scene_file(scene: str | Path) -> str:
@@ -207,11 +157,11 @@ class Simulator:
         ``ahead_m`` (m), the trajectory's point :attr:`lookahead_m` further along, enables the look-ahead
         term; without it the command uses the tip error alone."""
         ahead = None if ahead_m is None else vector3("ahead_m", ahead_m)
-        return Command._from(self._core.inverse_command(vector3("target_m", target_m), ahead))
+        return self._core.inverse_command(vector3("target_m", target_m), ahead)
 
     def step_command(self, displacement_m: Any) -> StepReport:
         """One step with the base translated by ``displacement_m`` (m, within the speed limit per axis)."""
-        return StepReport._from(self._core.step_command(vector3("displacement_m", displacement_m)))
+        return self._core.step_command(vector3("displacement_m", displacement_m))
 
     def step_elm(self, policy: Any, target_m: Any) -> tuple[StepReport, FloatArray, float]:
         """One step commanded by a learned controller toward ``target_m`` (m), the network evaluated in the
@@ -219,8 +169,7 @@ class Simulator:
         the target minus the tip (mm) to a displacement (mm), clipped to the speed limit per axis (the
         paper's rollout rule). Finishes a step begun by :meth:`inverse_command`. Returns the report, the
         displacement applied (m) and the command's time (s)."""
-        report, displacement, command_s = self._core.step_elm(policy, vector3("target_m", target_m))
-        return StepReport._from(report), displacement, command_s
+        return self._core.step_elm(policy, vector3("target_m", target_m))
 
     def step_toward(self, base_target_m: Any) -> StepReport:
         """One step moving the base straight toward ``base_target_m`` (m), at most the speed limit per
@@ -234,5 +183,4 @@ class Simulator:
         """Inverse command toward ``target_m`` (m) and the step it commands, in one native call
         (``ahead_m`` as for :meth:`inverse_command`)."""
         ahead = None if ahead_m is None else vector3("ahead_m", ahead_m)
-        report, command = self._core.step_inverse(vector3("target_m", target_m), ahead)
-        return StepReport._from(report), Command._from(command)
+        return self._core.step_inverse(vector3("target_m", target_m), ahead)

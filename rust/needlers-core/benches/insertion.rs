@@ -18,8 +18,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use nalgebra::Vector3;
-use needlers_core::control::InverseController;
-use needlers_core::insertion::{Insertion, StageTimings};
+use needlers_core::control::ControlledInsertion;
+use needlers_core::insertion::StageTimings;
 use needlers_core::scene::SceneConfig;
 use needlers_core::Result;
 
@@ -30,10 +30,8 @@ struct Case {
 }
 
 /// The two solvers each scene runs with: label and tangent tolerance (`None`: the scene's own).
-const SOLVERS: [(&str, Option<f64>); 2] = [
-    ("default solver", None),
-    ("refactor every step", Some(0.0)),
-];
+const SOLVERS: [(&str, Option<f64>); 2] =
+    [("default solver", None), ("refactor every step", Some(0.0))];
 
 fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -66,11 +64,10 @@ fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f6
         config.simulation.tangent_max_rotation_rad = tolerance;
     }
     let nodes = config.tissue.node_count();
-    let mut sim = Insertion::new(config.clone())?;
-    let dofs = sim.tissue().dof_count();
-    let mut controller = InverseController::new(&config)?;
+    let mut sim = ControlledInsertion::new(&config)?;
+    let dofs = sim.insertion().tissue().dof_count();
     let end = Vector3::new(0.0, 0.0, case.depth_m);
-    let v = config.controller.insertion_speed_m_s * sim.dt_s();
+    let v = config.controller.insertion_speed_m_s * sim.insertion().dt_s();
     let steps = (case.depth_m / v).ceil() as usize;
     let mut timings = Vec::with_capacity(steps);
     let mut commands = Vec::with_capacity(steps);
@@ -81,8 +78,8 @@ fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f6
         let travelled = ((k + 1) as f64 * v).min(case.depth_m);
         let target = end * (travelled / case.depth_m);
         // The look-ahead target continues straight on past the end, as in the Python rollout.
-        let ahead = end * ((travelled + controller.lookahead_m()) / case.depth_m);
-        let (report, command) = controller.step_along(&mut sim, &target, Some(&ahead))?;
+        let ahead = end * ((travelled + sim.inverse().lookahead_m()) / case.depth_m);
+        let (report, command) = sim.step_inverse(&target, Some(&ahead))?;
         timings.push(report.timings);
         commands.push(command.time_s);
         rows.push(report.rows as f64);
@@ -157,10 +154,13 @@ fn main() -> Result<()> {
         },
     ];
     let only = std::env::var("NEEDLERS_BENCH_SCENES").ok();
-    let selected = cases.iter().zip(["default", "converged", "fine"]).filter(|(_, key)| {
-        only.as_deref()
-            .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))
-    });
+    let selected = cases
+        .iter()
+        .zip(["default", "converged", "fine"])
+        .filter(|(_, key)| {
+            only.as_deref()
+                .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))
+        });
     let mut json = String::from("[");
     for (i, (case, _)) in selected.enumerate() {
         let mut means = Vec::new();

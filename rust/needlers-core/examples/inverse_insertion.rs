@@ -9,8 +9,7 @@
 //! displacement and entry gap over the run, and the final tip error.
 
 use nalgebra::Vector3;
-use needlers_core::control::InverseController;
-use needlers_core::insertion::Insertion;
+use needlers_core::control::ControlledInsertion;
 use needlers_core::scene::SceneConfig;
 
 fn main() -> needlers_core::Result<()> {
@@ -28,10 +27,9 @@ fn main() -> needlers_core::Result<()> {
         Err(_) => SceneConfig::default_scene()?,
     };
     let speed = config.controller.insertion_speed_m_s;
-    let mut sim = Insertion::new(config.clone())?;
-    let mut controller = InverseController::new(&config)?;
+    let mut controlled = ControlledInsertion::new(&config)?;
     if std::env::var("ALIGN").is_ok() {
-        sim.align_needle(&end)?;
+        controlled.insertion_mut().align_needle(&end)?;
     }
     let amplitude_m: f64 = std::env::var("CURVE_MM")
         .ok()
@@ -55,18 +53,20 @@ fn main() -> needlers_core::Result<()> {
             at(length) + tangent * (s - length)
         }
     };
-    let lookahead = controller.lookahead_m();
-    let steps = (end.norm() / (speed * sim.dt_s())).ceil() as usize;
+    let lookahead = controlled.inverse().lookahead_m();
+    let dt = controlled.insertion().dt_s();
+    let steps = (end.norm() / (speed * dt)).ceil() as usize;
     let (mut sum2, mut n) = (0.0, 0usize);
     let mut final_err = 0.0;
     let mut times = Vec::new();
     // Largest displacement of any foam node and largest entry gap over the run (m).
     let (mut max_tissue_m, mut max_gap_m) = (0.0f64, 0.0f64);
     for k in 0..steps {
-        let s = ((k + 1) as f64 * speed * sim.dt_s()).min(end.norm());
+        let s = ((k + 1) as f64 * speed * dt).min(end.norm());
         let target = path(s);
         let ahead = path(s + lookahead);
-        let (r, c) = controller.step_along(&mut sim, &target, Some(&ahead))?;
+        let (r, c) = controlled.step_inverse(&target, Some(&ahead))?;
+        let sim = controlled.insertion();
         times.push(c.time_s);
         max_gap_m = max_gap_m.max(c.sensitivities.entry_gap_m.norm());
         let tissue = sim.tissue();

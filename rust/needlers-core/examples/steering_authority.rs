@@ -7,7 +7,7 @@
 //! or a packaged scene's name overrides the default scene).
 
 use nalgebra::Vector3;
-use needlers_core::control::InverseController;
+use needlers_core::control::ControlledInsertion;
 use needlers_core::insertion::Insertion;
 use needlers_core::scene::SceneConfig;
 
@@ -18,14 +18,14 @@ fn main() -> needlers_core::Result<()> {
     };
     let end: Vector3<f64> = Vector3::new(0.0, 0.0, 0.11);
     let speed = config.controller.insertion_speed_m_s;
-    let mut sim = Insertion::new(config.clone())?;
-    let mut controller = InverseController::new(&config)?;
-    let steps = (end.norm() / (speed * sim.dt_s())).ceil() as usize;
+    let mut sim = ControlledInsertion::new(&config)?;
+    let dt = sim.insertion().dt_s();
+    let steps = (end.norm() / (speed * dt)).ceil() as usize;
     let mut next_report_m = 0.01;
     for k in 0..steps {
-        let s = ((k + 1) as f64 * speed * sim.dt_s()).min(end.norm());
+        let s = ((k + 1) as f64 * speed * dt).min(end.norm());
         let target = end * (s / end.norm());
-        let (report, command) = controller.step(&mut sim, &target)?;
+        let (report, command) = sim.step_inverse(&target, None)?;
         if report.tip_position_m.z >= next_report_m {
             let j = command.sensitivities.tip_jacobian;
             println!(

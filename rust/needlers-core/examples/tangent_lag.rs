@@ -13,8 +13,7 @@
 //! difference.
 
 use nalgebra::Vector3;
-use needlers_core::control::InverseController;
-use needlers_core::insertion::Insertion;
+use needlers_core::control::ControlledInsertion;
 use needlers_core::scene::SceneConfig;
 
 fn env_f64(key: &str, default: f64) -> f64 {
@@ -47,13 +46,11 @@ fn main() -> needlers_core::Result<()> {
     let from = env_f64("PRINT_FROM", f64::INFINITY) as usize;
     let mut lagged_config = scene;
     lagged_config.simulation.tangent_max_rotation_rad = if perturb_m != 0.0 { 0.0 } else { tol };
-    let mut exact = Insertion::new(exact_config.clone())?;
-    let mut lagged = Insertion::new(lagged_config.clone())?;
-    let mut exact_ctl = InverseController::new(&exact_config)?;
-    let mut lagged_ctl = InverseController::new(&lagged_config)?;
+    let mut exact = ControlledInsertion::new(&exact_config)?;
+    let mut lagged = ControlledInsertion::new(&lagged_config)?;
     // As the rollout: the robot first aligns the needle with the chord.
-    exact.align_needle(&end)?;
-    lagged.align_needle(&end)?;
+    exact.insertion_mut().align_needle(&end)?;
+    lagged.insertion_mut().align_needle(&end)?;
     let length = end.norm();
     let at = |s: f64| {
         end * (s / length) + Vector3::x() * amplitude_m * (std::f64::consts::PI * s / length).sin()
@@ -66,7 +63,7 @@ fn main() -> needlers_core::Result<()> {
             at(length) + (at(length) - at(length - 1e-6)).normalize() * (s - length)
         }
     };
-    let v = exact_config.controller.insertion_speed_m_s * exact.dt_s();
+    let v = exact_config.controller.insertion_speed_m_s * exact.insertion().dt_s();
     let steps = (length / v).ceil() as usize;
     let (mut worst, mut worst_step, mut worst_tissue) = (0.0_f64, 0, 0.0_f64);
     let (mut t_exact, mut t_lagged) = (Vec::new(), Vec::new());
@@ -74,10 +71,10 @@ fn main() -> needlers_core::Result<()> {
     let (mut se_exact, mut se_lagged, mut n_exact, mut n_lagged) = (0.0, 0.0, 0usize, 0usize);
     for k in 0..steps {
         let s = (k + 1) as f64 * v;
-        let (target, ahead) = (path(s.min(length)), path(s + exact_ctl.lookahead_m()));
-        let (re, _) = exact_ctl.step_along(&mut exact, &target, Some(&ahead))?;
+        let (target, ahead) = (path(s.min(length)), path(s + exact.inverse().lookahead_m()));
+        let (re, _) = exact.step_inverse(&target, Some(&ahead))?;
         let shifted = target + Vector3::x() * perturb_m;
-        let (rl, _) = lagged_ctl.step_along(&mut lagged, &shifted, Some(&ahead))?;
+        let (rl, _) = lagged.step_inverse(&shifted, Some(&ahead))?;
         if re.punctured {
             se_exact += (re.tip_position_m - target).norm_squared();
             n_exact += 1;
@@ -90,10 +87,11 @@ fn main() -> needlers_core::Result<()> {
         t_lagged.push(rl.timings.total_s());
         let d = (re.tip_position_m - rl.tip_position_m).norm();
         let tissue_d = exact
+            .insertion()
             .tissue()
             .positions()
             .iter()
-            .zip(lagged.tissue().positions())
+            .zip(lagged.insertion().tissue().positions())
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         worst_tissue = worst_tissue.max(tissue_d);
@@ -118,23 +116,24 @@ fn main() -> needlers_core::Result<()> {
         }
     }
     if let Some((node, d)) = exact
+        .insertion()
         .tissue()
         .positions()
         .iter()
-        .zip(lagged.tissue().positions())
+        .zip(lagged.insertion().tissue().positions())
         .map(|(a, b)| (a - b).norm())
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(&b.1))
     {
-        let rest = exact.tissue().mesh().nodes()[node];
+        let rest = exact.insertion().tissue().mesh().nodes()[node];
         println!(
             "final largest tissue difference {d:.3e} m at node {node}, rest {:?} mm, exact {:?} mm, kept {:?} mm",
             (1e3 * rest).as_slice(),
-            (1e3 * exact.tissue().positions()[node]).as_slice(),
-            (1e3 * lagged.tissue().positions()[node]).as_slice()
+            (1e3 * exact.insertion().tissue().positions()[node]).as_slice(),
+            (1e3 * lagged.insertion().tissue().positions()[node]).as_slice()
         );
     }
-    let (f, r) = lagged.tissue().factorization_counts();
+    let (f, r) = lagged.insertion().tissue().factorization_counts();
     let stats = |v: &mut Vec<f64>| {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         v.sort_by(f64::total_cmp);

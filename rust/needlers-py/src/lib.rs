@@ -5,6 +5,7 @@ mod arrays;
 mod elm;
 mod errors;
 mod needle;
+mod reports;
 mod scenes;
 mod simulation;
 mod tissue;
@@ -21,6 +22,9 @@ mod _core {
 
     #[pymodule_export]
     use super::needle::{quaternion_from_matrix, quaternion_from_wxyz, rcm_orientation, PyNeedle};
+
+    #[pymodule_export]
+    use super::reports::{PyCommand, PyStageTimings, PyStepReport};
 
     #[pymodule_export]
     use super::scenes::packaged_scenes;

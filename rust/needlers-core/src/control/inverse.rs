@@ -15,7 +15,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::qp::{CommandQp, QpInput, QpStatus, QpWeights};
 use crate::error::Result;
-use crate::insertion::{Insertion, Sensitivities, StepReport};
+use crate::insertion::{Insertion, Sensitivities};
 use crate::scene::SceneConfig;
 
 /// One command of the inverse controller.
@@ -35,12 +35,13 @@ pub struct InverseCommand {
     pub time_s: f64,
 }
 
-/// The controller: a [`CommandQp`] with the scene's weights and speed limit.
+/// The controller: a [`CommandQp`] with the scene's weights and speed limit. It keeps no state
+/// between steps: the linearisation point is the step's (see
+/// [`super::ControlledInsertion`], which steps an insertion with it).
 #[derive(Debug, Clone)]
 pub struct InverseController {
     qp: CommandQp,
     lookahead_m: f64,
-    last_command_m: Vector3<f64>,
 }
 
 impl InverseController {
@@ -55,7 +56,6 @@ impl InverseController {
                 step_limit_m: c.robot_speed_limit_m_s * config.simulation.dt_s,
             })?,
             lookahead_m: c.lookahead_m,
-            last_command_m: Vector3::zeros(),
         })
     }
 
@@ -64,24 +64,14 @@ impl InverseController {
         &self.qp
     }
 
-    /// The nominal command the next step is linearised about (the previous command).
-    pub fn nominal_command_m(&self) -> Vector3<f64> {
-        self.last_command_m
-    }
-
-    /// Forgets the previous command (a new insertion starts from rest).
-    pub fn reset(&mut self) {
-        self.last_command_m = Vector3::zeros();
-    }
-
     /// Look-ahead distance `L` (m); 0 when the look-ahead term is off.
     pub fn lookahead_m(&self) -> f64 {
         self.lookahead_m
     }
 
     /// Command toward `target_m` (m, world) for the step `sim` has begun
-    /// ([`Insertion::begin_step_with`], ideally at [`InverseController::nominal_command_m`]),
-    /// without a look-ahead target.
+    /// ([`Insertion::begin_step_with`], ideally at the previous step's command), without a
+    /// look-ahead target.
     pub fn command(
         &mut self,
         sim: &mut Insertion,
@@ -103,7 +93,6 @@ impl InverseController {
         let input = self.qp_input(&sensitivities, target_m, ahead_m);
         let t1 = Instant::now();
         let outcome = self.qp.solve(&input);
-        self.last_command_m = outcome.command_m;
         let qp_s = t1.elapsed().as_secs_f64();
         Ok(InverseCommand {
             displacement_m: outcome.command_m,
@@ -140,29 +129,5 @@ impl InverseController {
             lookahead_jacobian,
             lookahead_error_m,
         }
-    }
-
-    /// A full controlled step toward `target_m`: begin, command, finish.
-    pub fn step(
-        &mut self,
-        sim: &mut Insertion,
-        target_m: &Vector3<f64>,
-    ) -> Result<(StepReport, InverseCommand)> {
-        self.step_along(sim, target_m, None)
-    }
-
-    /// A full controlled step toward `target_m` with the look-ahead target `ahead_m`.
-    pub fn step_along(
-        &mut self,
-        sim: &mut Insertion,
-        target_m: &Vector3<f64>,
-        ahead_m: Option<&Vector3<f64>>,
-    ) -> Result<(StepReport, InverseCommand)> {
-        sim.begin_step_with(&self.last_command_m)?;
-        let command = self.command_along(sim, target_m, ahead_m)?;
-        let mut report = sim.finish_step(&command.displacement_m)?;
-        report.timings.sensitivity_s = command.sensitivities.time_s;
-        report.timings.qp_s = command.qp_s;
-        Ok((report, command))
     }
 }

@@ -144,11 +144,12 @@ fn controlled_insertion_keeps_the_rcm_the_speed_limit_and_the_kkt_conditions() {
     let mut worst_kkt = 0.0_f64;
     let steps = (end.norm() / (speed * sim.dt_s())).ceil() as usize;
     let mut errors = Vec::new();
+    // Each step is linearised about the previous command, as a controlled insertion does.
+    let mut last_command = Vector3::zeros();
     for k in 0..steps {
         let s = ((k + 1) as f64 * speed * sim.dt_s()).min(end.norm());
         let target = end * (s / end.norm());
-        sim.begin_step_with(&controller.nominal_command_m())
-            .unwrap();
+        sim.begin_step_with(&last_command).unwrap();
         let ahead = end * ((s + controller.lookahead_m()) / end.norm());
         let c = controller
             .command_along(&mut sim, &target, Some(&ahead))
@@ -157,6 +158,7 @@ fn controlled_insertion_keeps_the_rcm_the_speed_limit_and_the_kkt_conditions() {
         assert!(input.lookahead_jacobian.amax() > 0.0);
         worst_kkt = worst_kkt.max(controller.qp().kkt_residual(&input, &c.displacement_m));
         let r = sim.finish_step(&c.displacement_m).unwrap();
+        last_command = c.displacement_m;
         assert!(
             c.displacement_m.amax() <= limit + 1e-12,
             "step {k}: command {:?}",

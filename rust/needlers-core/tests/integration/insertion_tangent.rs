@@ -2,8 +2,7 @@
 //! inverse-controlled insertion: the tip positions agree to 10 um at every step.
 
 use nalgebra::Vector3;
-use needlers_core::control::InverseController;
-use needlers_core::insertion::Insertion;
+use needlers_core::control::ControlledInsertion;
 use needlers_core::scene::SceneConfig;
 
 /// Steps of the reference insertion: puncture, dimple and 35 mm of cutting toward the corner.
@@ -16,19 +15,16 @@ const TIP_TOLERANCE_M: f64 = 10e-6;
 /// aligned with the chord as in the rollout; returns the tip position and whether the tissue
 /// refactorised, per step.
 fn corner_insertion(config: SceneConfig) -> Vec<(Vector3<f64>, bool)> {
-    let mut sim = Insertion::new(config.clone()).unwrap();
-    let mut controller = InverseController::new(&config).unwrap();
+    let mut sim = ControlledInsertion::new(&config).unwrap();
     let end = Vector3::new(0.021, 0.009, 0.11);
-    sim.align_needle(&end).unwrap();
-    let v = config.controller.insertion_speed_m_s * sim.dt_s();
+    sim.insertion_mut().align_needle(&end).unwrap();
+    let v = config.controller.insertion_speed_m_s * sim.insertion().dt_s();
     let along = |s: f64| end * (s / end.norm());
     (0..STEPS)
         .map(|k| {
             let s = (k + 1) as f64 * v;
-            let ahead = along(s + controller.lookahead_m());
-            let (report, _) = controller
-                .step_along(&mut sim, &along(s), Some(&ahead))
-                .unwrap();
+            let ahead = along(s + sim.inverse().lookahead_m());
+            let (report, _) = sim.step_inverse(&along(s), Some(&ahead)).unwrap();
             (report.tip_position_m, report.tissue_refactorized)
         })
         .collect()

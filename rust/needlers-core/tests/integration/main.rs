@@ -10,6 +10,7 @@ mod constraints_bilateral;
 mod constraints_laws;
 mod constraints_random;
 mod constraints_solver;
+mod control_controlled;
 mod control_qp;
 mod insertion_behaviour;
 mod insertion_forces;
