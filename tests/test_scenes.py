@@ -1,4 +1,4 @@
-"""Packaged scenes by name, and what a missing scene file tells the user."""
+"""Packaged scenes by name, what a missing scene file tells the user, and a resolved scene's facts."""
 
 from __future__ import annotations
 
@@ -11,8 +11,10 @@ from typer.testing import CliRunner
 from needlers.cli import app
 from needlers.errors import ConfigError, InvalidParameterError
 from needlers.pipeline import reproduce
-from needlers.scenes import BUILTIN_SCENES, builtin_scene_text
+from needlers.rollout import run_insertion
+from needlers.scenes import BUILTIN_SCENES, builtin_scene_text, resolve_scene
 from needlers.simulation import Simulator, read_scene_file
+from needlers.trajectories import straight
 
 runner = CliRunner()
 
@@ -73,3 +75,37 @@ def test_reproduce_refuses_a_scene_with_quick(tmp_path: Path) -> None:
     with pytest.raises(InvalidParameterError, match="scene_toml"):
         reproduce(tmp_path / "results", quick=True, scene_toml="[tissue]\nyoung_pa = 20000.0\n")
     assert not (tmp_path / "results").exists()
+
+
+def test_a_resolved_scene_reads_the_facts_of_the_toml_without_a_simulator() -> None:
+    text = "[tissue]\nsize_m = [0.08, 0.06, 0.14]\ncells = [4, 4, 6]\n[trajectory]\ngrid_counts = [3, 2]\n"
+    scene = resolve_scene(text)
+    resolved = tomllib.loads(scene.scene_toml)
+    assert scene.foam_size_m == tuple(resolved["tissue"]["size_m"]) == (0.08, 0.06, 0.14)
+    assert scene.trajectory.grid_counts == (3, 2)
+    assert scene.trajectory.grid_x_m == tuple(resolved["trajectory"]["grid_x_m"])
+    assert scene.dt_s == resolved["simulation"]["dt_s"]
+    assert scene.step_limit_m == pytest.approx(
+        resolved["controller"]["robot_speed_limit_m_s"] * resolved["simulation"]["dt_s"]
+    )
+    assert scene.needle_radius_m == resolved["needle"]["radius_m"]
+    simulator = Simulator(text)
+    assert simulator.scene.scene_toml == simulator.scene_toml == scene.scene_toml
+    assert simulator.step_limit_m == scene.step_limit_m
+    with pytest.raises(ConfigError, match=r"tissue\.young_pa"):
+        resolve_scene("[tissue]\nyoung_pa = -1.0\n")
+
+
+def test_trajectories_follow_the_foam_of_their_scene() -> None:
+    # Beyond the default foam's 50 mm half-width, inside a wider scene's.
+    wide = resolve_scene("[tissue]\nsize_m = [0.2, 0.2, 0.14]\ncells = [4, 4, 4]\n")
+    with pytest.raises(InvalidParameterError, match=r"`end_m` must lie inside the foam.*0\.05"):
+        straight((0.07, 0.0, 0.1))
+    assert straight((0.07, 0.0, 0.1), foam_size_m=wide.foam_size_m).end_m == (0.07, 0.0, 0.1)
+    # A run checks its trajectory against the scene it runs on: this one leaves a narrow foam.
+    narrow = (
+        "[tissue]\nsize_m = [0.04, 0.04, 0.05]\ncells = [2, 2, 2]\n[trajectory]\ndepth_m = 0.03\n"
+        "grid_x_m = [-0.005, 0.005]\ngrid_y_m = [-0.005, 0.005]\ncurve_amplitude_m = 0.005\n"
+    )
+    with pytest.raises(InvalidParameterError, match=r"`end_m` must lie inside the foam.*0\.02"):
+        run_insertion(straight((0.03, 0.0, 0.03)), scene_toml=narrow)

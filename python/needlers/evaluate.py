@@ -23,7 +23,6 @@ import hashlib
 import json
 import math
 import os
-import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
@@ -48,13 +47,9 @@ from needlers.plots import plot_example_paths, plot_rmse_distributions
 from needlers.provenance import check_model_scene
 from needlers.recipes import training_of
 from needlers.rollout import ElmController, run_insertion, steps_for
+from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory, curved_set
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = [
     "CONTROLLERS",
@@ -132,17 +127,19 @@ def evaluation_sets(
     """
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise InvalidParameterError(f"`limit` must be an integer >= 1 or None, got {limit!r}")
-    section = tomllib.loads(scene_text)["trajectory"]
-    grid = tuple(section["grid_counts"]) if straight_grid is None else straight_grid
+    scene = resolve_scene(scene_text)
+    section = scene.trajectory
+    grid = section.grid_counts if straight_grid is None else straight_grid
     straight = default_trajectories(scene_text, counts=(int(grid[0]), int(grid[1])))
-    counts = tuple(section["curved_grid_counts"]) if curved_count is None else curved_counts(curved_count)
+    counts = section.curved_grid_counts if curved_count is None else curved_counts(curved_count)
     curves = curved_set(
-        depth_m=section["depth_m"],
-        x_range_m=tuple(section["grid_x_m"]),
-        y_range_m=tuple(section["grid_y_m"]),
-        training_counts=(int(section["grid_counts"][0]), int(section["grid_counts"][1])),
+        depth_m=section.depth_m,
+        x_range_m=section.grid_x_m,
+        y_range_m=section.grid_y_m,
+        training_counts=section.grid_counts,
         counts=(int(counts[0]), int(counts[1])),
-        amplitude_m=section["curve_amplitude_m"],
+        amplitude_m=section.curve_amplitude_m,
+        foam_size_m=scene.foam_size_m,
     )
     sets = {"straight": straight, "curved": curves}
     return {name: items[:limit] if limit is not None else items for name, items in sets.items()}

@@ -27,7 +27,6 @@ stress near 2 GPa over a Young's modulus of 200 GPa) bounds the curvature by ``m
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,13 +37,9 @@ import polars as pl
 
 from needlers._arrays import FloatArray
 from needlers.errors import InvalidParameterError
+from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
 from needlers.trajectories import Trajectory
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = [
     "DEFAULT_MAX_BENDING_STRAIN",
@@ -94,10 +89,9 @@ class PathLimits:
             raise InvalidParameterError(
                 f"`max_bending_strain` must be in (0, 1) (a strain, 0.01 = 1 %), got {max_bending_strain!r}"
             )
-        resolved = scene if isinstance(scene, Simulator) else Simulator(scene)
-        config = tomllib.loads(resolved.scene_toml)
-        size_x, size_y, size_z = (float(v) for v in config["tissue"]["size_m"])
-        return cls(0.5 * size_x, 0.5 * size_y, size_z, float(config["needle"]["radius_m"]), strain)
+        resolved = scene.scene if isinstance(scene, Simulator) else resolve_scene(scene)
+        size_x, size_y, size_z = resolved.foam_size_m
+        return cls(0.5 * size_x, 0.5 * size_y, size_z, resolved.needle_radius_m, strain)
 
 
 def path(points_m: npt.ArrayLike, *, trajectory_id: int = 0, name: str = "`points_m`") -> Trajectory:

@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,13 +30,8 @@ from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.evaluate import EvaluationSummary, evaluate
 from needlers.recipes import PRESETS, Training, training_of
-from needlers.simulation import Simulator
+from needlers.scenes import resolve_scene
 from needlers.training import load_training_data, manifest_checksum
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["DEFAULT_RECIPE", "QUICK_SCENE", "ReproduceSummary", "TrainedModel", "reproduce"]
 
@@ -187,8 +181,7 @@ def reproduce(
             "scene_toml: a scene cannot be combined with quick=True (its own coarse scene)"
         )
     scene = QUICK_SCENE if quick else scene_toml
-    scene_text = Simulator(scene).scene_toml
-    noise_m = float(tomllib.loads(scene_text)["trajectory"]["target_noise_m"])
+    noise_m = resolve_scene(scene).trajectory.target_noise_m
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     data_folder = Path(dataset) if dataset is not None else (QUICK_DATASET if quick else DATASET)

@@ -32,6 +32,7 @@ from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
 from needlers.paths import PathLimits, check_path
+from needlers.scenes import ResolvedScene
 from needlers.simulation import Simulator, StepReport
 from needlers.trajectories import Trajectory
 
@@ -51,8 +52,9 @@ class ElmController:
         self.policy = self.model.native_policy()
 
 
-def steps_for(trajectory: Trajectory, sim: Simulator) -> int:
-    """Control steps of an insertion: until the target reaches the trajectory's end."""
+def steps_for(trajectory: Trajectory, sim: Simulator | ResolvedScene) -> int:
+    """Control steps of an insertion in the scene of ``sim`` (a simulator or a resolved scene): until
+    the target reaches the trajectory's end."""
     return int(np.ceil(trajectory.length_m / (sim.insertion_speed_m_s * sim.dt_s) - 1e-9))
 
 
@@ -99,6 +101,8 @@ def run_insertion(
     sim = Simulator(scene_toml)
     if trajectory.kind == "path":
         check_path(trajectory, PathLimits.from_scene(sim))
+    else:
+        trajectory.check_inside_foam(sim.scene.foam_size_m)
     start = trajectory.point(0.0)
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
     rng = np.random.default_rng(seed)

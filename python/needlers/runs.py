@@ -42,9 +42,10 @@ from needlers.models import pretrained_model_path
 from needlers.plots import plot_tip_path
 from needlers.provenance import check_model_scene
 from needlers.rollout import ElmController, run_insertion, steps_for
+from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator, StepReport
 from needlers.snapshots import SnapshotWriter
-from needlers.trajectories import FOAM_DEPTH_M, Trajectory, curved, straight
+from needlers.trajectories import Trajectory, curved, straight
 
 __all__ = [
     "CONTROLLERS",
@@ -184,15 +185,12 @@ class _Snapshots:
     """Writes a snapshot of the initial state (step 0), every ``every`` steps and after the last one
     (``every`` = 0: never)."""
 
-    def __init__(self, folder: Path | None, every: int, sim: Simulator) -> None:
+    def __init__(self, folder: Path | None, every: int) -> None:
         if isinstance(every, bool) or not isinstance(every, int) or every < 0:
             raise InvalidParameterError(f"`snapshots` must be an integer >= 0 (steps), got {every!r}")
         self.every = every
-        self.writer = (
-            SnapshotWriter(folder, sim.tissue_positions(), sim.tissue_tets())
-            if every > 0 and folder is not None
-            else None
-        )
+        self.folder = folder if every > 0 else None
+        self.writer: SnapshotWriter | None = None
 
     def _write(self, sim: Simulator, done: int) -> None:
         if self.writer is not None:
@@ -202,7 +200,9 @@ class _Snapshots:
             )
 
     def initial(self, sim: Simulator) -> None:
-        """The state before the first step."""
+        """The state before the first step (and the rest mesh every snapshot refers to)."""
+        if self.folder is not None:
+            self.writer = SnapshotWriter(self.folder, sim.tissue_positions(), sim.tissue_tets())
         self._write(sim, 0)
 
     def after_step(self, sim: Simulator, done: int, total: int) -> None:
@@ -259,9 +259,8 @@ def run_closed_loop(
     Each row is the dataset row of the step followed by :func:`report_row` and ``step_wall_ms``.
     """
     record = log if log is not None else RunLog(closed_loop=True)
-    fresh = Simulator(scene_toml)
-    total = steps_for(trajectory, fresh)
-    writer = _Snapshots(snapshot_folder, snapshots, fresh)
+    total = steps_for(trajectory, resolve_scene(scene_toml))
+    writer = _Snapshots(snapshot_folder, snapshots)
     last = [time.perf_counter()]
 
     def observe(sim: Simulator, report: StepReport, row: dict[str, Any]) -> None:
@@ -299,18 +298,20 @@ def open_loop_plan(
     tip_start_z_m: float,
     step_m: float,
     step_limit_m: float,
+    foam_depth_m: float,
 ) -> list[tuple[str, np.ndarray[Any, np.dtype[np.float64]]]]:
     """The scripted base displacement (m) of every step, with its phase name.
 
-    ``step_m`` is the insertion speed times ``dt``; the push reaches tip depth ``depth_m`` from the tip's
-    start height ``tip_start_z_m`` in equal steps no longer than ``step_m``.
+    ``step_m`` is the insertion speed times ``dt``; the push reaches tip depth ``depth_m`` (within the
+    foam's ``foam_depth_m``) from the tip's start height ``tip_start_z_m`` in equal steps no longer than
+    ``step_m``.
     """
     if mode not in OPEN_LOOP_MODES:
         raise InvalidParameterError(f"`open_loop` must be one of {list(OPEN_LOOP_MODES)}, got {mode!r}")
     depth = _finite("depth_mm", depth_m)
-    if not 0.0 < depth <= FOAM_DEPTH_M:
+    if not 0.0 < depth <= foam_depth_m:
         raise InvalidParameterError(
-            f"`depth_mm` must be in (0, {FOAM_DEPTH_M * _MM:g}] mm (inside the foam), got {depth * _MM:g}"
+            f"`depth_mm` must be in (0, {foam_depth_m * _MM:g}] mm (inside the foam), got {depth * _MM:g}"
         )
     lateral = _finite("lateral_mm", lateral_m)
     if lateral < 0.0:
@@ -367,8 +368,9 @@ def run_open_loop(
         tip_start_z_m=float(sim.tip_position_m[2]),
         step_m=sim.insertion_speed_m_s * sim.dt_s,
         step_limit_m=sim.step_limit_m,
+        foam_depth_m=sim.scene.foam_size_m[2],
     )
-    writer = _Snapshots(snapshot_folder, snapshots, sim)
+    writer = _Snapshots(snapshot_folder, snapshots)
     writer.initial(sim)
     record.snapshots = writer.count
     for k, (phase, displacement) in enumerate(plan):
@@ -518,8 +520,7 @@ def simulate(
     if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
         raise InvalidParameterError(f"`snapshots` must be an integer >= 0 (steps), got {snapshots!r}")
     folder = Path(out)
-    probe = Simulator(scene_toml)  # checks the scene before any output is written
-    scene_text = probe.scene_toml
+    scene_text = resolve_scene(scene_toml).scene_toml  # checks the scene before any output is written
     snapshot_folder = folder / "snapshots" if snapshots > 0 else None
     settings: dict[str, Any] = {"scene_overrides": scene_toml, "snapshots_every": snapshots}
     log = RunLog(closed_loop=open_loop is None)
@@ -558,6 +559,7 @@ def simulate(
                 f"`open_loop` = {open_loop!r} scripts the base motion: no `controller`/`model` applies"
             )
         depth_m, lateral_m = _finite("depth_mm", depth_mm) / _MM, _finite("lateral_mm", lateral_mm) / _MM
+        probe = Simulator(scene_toml)
         open_loop_plan(  # checks the plan before the folder is touched
             open_loop,
             depth_m=depth_m,
@@ -566,6 +568,7 @@ def simulate(
             tip_start_z_m=float(probe.tip_position_m[2]),
             step_m=probe.insertion_speed_m_s * probe.dt_s,
             step_limit_m=probe.step_limit_m,
+            foam_depth_m=probe.scene.foam_size_m[2],
         )
         settings.update(open_loop=open_loop, depth_mm=depth_mm, lateral_mm=lateral_mm, axis=axis)
 

@@ -14,7 +14,7 @@ import numpy as np
 from needlers import _core
 from needlers._arrays import FloatArray, vector3
 from needlers.errors import ConfigError
-from needlers.scenes import BUILTIN_SCENES, builtin_scene_text
+from needlers.scenes import BUILTIN_SCENES, ResolvedScene, builtin_scene_text
 
 __all__ = ["Command", "Simulator", "StageTimings", "StepReport", "read_scene_file"]
 
@@ -68,6 +68,12 @@ class Simulator:
 
     def __init__(self, scene_toml: str | None = None) -> None:
         self._core = _core.Simulator(scene_toml)
+
+    @property
+    def scene(self) -> ResolvedScene:
+        """The resolved scene's facts (:class:`~needlers.scenes.ResolvedScene`: foam size, trajectory
+        section, ...)."""
+        return self._core.scene
 
     @property
     def scene_toml(self) -> str:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 from functools import cached_property
 from typing import Any, Literal
 
@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from needlers.errors import InvalidParameterError
+from needlers.scenes import resolve_scene
 from needlers.splines import NaturalCubicSpline
 
 FloatArray = npt.NDArray[np.float64]
@@ -34,10 +35,11 @@ Kind = Literal["straight", "curved", "path"]
 Axis = Literal["x", "y"]
 Vector3 = tuple[float, float, float]
 
-# Foam block of the default scene: x, y in [-0.05, 0.05] m, z in [0, 0.14] m. Straight and curved
-# trajectories are checked against it when built; user paths against their scene (needlers.paths).
-FOAM_HALF_WIDTH_M = 0.05
-FOAM_DEPTH_M = 0.14
+# Straight and curved trajectories are checked against a foam block when built: the one given
+# (``foam_size_m``, a scene's :attr:`~needlers.scenes.ResolvedScene.foam_size_m`), else the default
+# scene's; user paths against their scene (needlers.paths). run_insertion checks every trajectory
+# against the scene it runs on.
+DEFAULT_FOAM_SIZE_M: Vector3 = resolve_scene().foam_size_m
 
 # Samples of the line parameter used to tabulate arc length (curved paths only); the trapezoid rule on a
 # smooth integrand is accurate to ~1e-10 of the length at this resolution.
@@ -79,15 +81,26 @@ def _positive(name: str, value: Any) -> float:
     return number
 
 
-def _check_inside(name: str, point: Sequence[float], *, allow_top: bool) -> None:
+def _foam(foam_size_m: Sequence[float] | None) -> Vector3:
+    """The foam block's extent (x, y, z) [m]: ``foam_size_m`` checked, or the default scene's."""
+    if foam_size_m is None:
+        return DEFAULT_FOAM_SIZE_M
+    size = _vector("foam_size_m", foam_size_m)
+    if min(size) <= 0.0:
+        raise InvalidParameterError(f"`foam_size_m` must be three extents > 0 [m], got {size}")
+    return size
+
+
+def _check_inside(name: str, point: Sequence[float], foam: Vector3, *, allow_top: bool) -> None:
     x, y, z = point
-    lateral_ok = abs(x) <= FOAM_HALF_WIDTH_M and abs(y) <= FOAM_HALF_WIDTH_M
-    depth_ok = (z >= 0.0 if allow_top else z > 0.0) and z <= FOAM_DEPTH_M
+    half_x, half_y, depth = 0.5 * foam[0], 0.5 * foam[1], foam[2]
+    lateral_ok = abs(x) <= half_x and abs(y) <= half_y
+    depth_ok = (z >= 0.0 if allow_top else z > 0.0) and z <= depth
     if not (lateral_ok and depth_ok):
-        z_range = "[0, 0.14]" if allow_top else "(0, 0.14]"
+        z_range = f"[0, {depth:g}]" if allow_top else f"(0, {depth:g}]"
         raise InvalidParameterError(
-            f"`{name}` must lie inside the foam (x, y in [-0.05, 0.05] m, z in {z_range} m), "
-            f"got ({x:.6g}, {y:.6g}, {z:.6g}) m"
+            f"`{name}` must lie inside the foam (x in [{-half_x:g}, {half_x:g}] m, y in [{-half_y:g}, "
+            f"{half_y:g}] m, z in {z_range} m), got ({x:.6g}, {y:.6g}, {z:.6g}) m"
         )
 
 
@@ -115,8 +128,11 @@ class Trajectory:
     amplitude_m: float = 0.0
     axis: Axis | None = None
     points_m: tuple[Vector3, ...] | None = None
+    #: The foam block (x, y, z extent [m]) a straight or curved trajectory must stay in (``None``: the
+    #: default scene's); checked when built, not stored.
+    foam_size_m: InitVar[Sequence[float] | None] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, foam_size_m: Sequence[float] | None) -> None:
         start = _vector("start_m", self.start_m)
         end = _vector("end_m", self.end_m)
         object.__setattr__(self, "start_m", start)
@@ -129,8 +145,9 @@ class Trajectory:
             raise InvalidParameterError(
                 f"a {self.kind} trajectory takes no `points_m`, got {self.points_m!r}"
             )
-        _check_inside("start_m", start, allow_top=True)
-        _check_inside("end_m", end, allow_top=False)
+        foam = _foam(foam_size_m)
+        _check_inside("start_m", start, foam, allow_top=True)
+        _check_inside("end_m", end, foam, allow_top=False)
         chord = math.dist(start, end)
         if chord < _MIN_LENGTH_M:
             raise InvalidParameterError(
@@ -146,14 +163,22 @@ class Trajectory:
             if self.axis not in _AXES:
                 raise InvalidParameterError(f"`axis` must be 'x' or 'y', got {self.axis!r}")
             object.__setattr__(self, "amplitude_m", _finite("amplitude_m", self.amplitude_m))
-            lateral = self._line_points(np.linspace(0.0, chord, 257))[:, :2]
-            if np.max(np.abs(lateral)) > FOAM_HALF_WIDTH_M:
+            lateral = np.abs(self._line_points(np.linspace(0.0, chord, 257))[:, :2])
+            half_x, half_y = 0.5 * foam[0], 0.5 * foam[1]
+            if np.max(lateral[:, 0]) > half_x or np.max(lateral[:, 1]) > half_y:
                 raise InvalidParameterError(
                     f"`amplitude_m` = {self.amplitude_m!r} takes the curve outside the foam "
-                    "(x, y in [-0.05, 0.05] m)"
+                    f"(x in [{-half_x:g}, {half_x:g}] m, y in [{-half_y:g}, {half_y:g}] m)"
                 )
         else:
             raise InvalidParameterError(f"`kind` must be 'straight', 'curved' or 'path', got {self.kind!r}")
+
+    def check_inside_foam(self, foam_size_m: Sequence[float]) -> None:
+        """Raises :class:`~needlers.errors.InvalidParameterError` when this straight or curved trajectory
+        leaves the foam ``foam_size_m`` (x, y, z extent [m]); user paths are checked by
+        :func:`needlers.paths.check_path`."""
+        if self.kind != "path":
+            Trajectory.from_dict(self.to_dict(), foam_size_m=foam_size_m)
 
     def _check_path_points(self) -> None:
         if self.axis is not None or self.amplitude_m != 0.0:
@@ -320,8 +345,9 @@ class Trajectory:
         return data
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Trajectory:
-        """Rebuild a trajectory from :meth:`to_dict` output (unknown or missing keys are refused)."""
+    def from_dict(cls, data: Mapping[str, Any], foam_size_m: Sequence[float] | None = None) -> Trajectory:
+        """Rebuild a trajectory from :meth:`to_dict` output (unknown or missing keys are refused), checked
+        against the foam ``foam_size_m`` (default: the default scene's)."""
         if not isinstance(data, Mapping):
             raise InvalidParameterError(f"a trajectory description must be a mapping, got {data!r}")
         unknown = set(data) - _DICT_KEYS
@@ -340,15 +366,23 @@ class Trajectory:
             amplitude_m=data.get("amplitude_m", 0.0),
             axis=data.get("axis"),
             points_m=data.get("points_m"),
+            foam_size_m=foam_size_m,
         )
 
 
 def straight(
-    end_m: Sequence[float], start_m: Sequence[float] = (0.0, 0.0, 0.0), trajectory_id: int = 0
+    end_m: Sequence[float],
+    start_m: Sequence[float] = (0.0, 0.0, 0.0),
+    trajectory_id: int = 0,
+    foam_size_m: Sequence[float] | None = None,
 ) -> Trajectory:
-    """A straight trajectory from ``start_m`` (default: the entry point) to ``end_m`` [m]."""
+    """A straight trajectory from ``start_m`` (default: the entry point) to ``end_m`` [m], inside the foam
+    ``foam_size_m`` (default: the default scene's)."""
     return Trajectory(
-        start_m=_vector("start_m", start_m), end_m=_vector("end_m", end_m), trajectory_id=trajectory_id
+        start_m=_vector("start_m", start_m),
+        end_m=_vector("end_m", end_m),
+        trajectory_id=trajectory_id,
+        foam_size_m=foam_size_m,
     )
 
 
@@ -358,8 +392,10 @@ def curved(
     axis: Axis = "x",
     start_m: Sequence[float] = (0.0, 0.0, 0.0),
     trajectory_id: int = 0,
+    foam_size_m: Sequence[float] | None = None,
 ) -> Trajectory:
-    """The straight trajectory to ``end_m`` plus ``amplitude_m * sin(pi u / S)`` along ``axis``."""
+    """The straight trajectory to ``end_m`` plus ``amplitude_m * sin(pi u / S)`` along ``axis``, inside the
+    foam ``foam_size_m`` (default: the default scene's)."""
     return Trajectory(
         start_m=_vector("start_m", start_m),
         end_m=_vector("end_m", end_m),
@@ -367,6 +403,7 @@ def curved(
         trajectory_id=trajectory_id,
         amplitude_m=amplitude_m,
         axis=axis,
+        foam_size_m=foam_size_m,
     )
 
 
@@ -403,18 +440,20 @@ def training_grid(
     x_range_m: tuple[float, float] = (-0.021, 0.021),
     y_range_m: tuple[float, float] = (-0.009, 0.009),
     counts: tuple[int, int] = (15, 7),
+    foam_size_m: Sequence[float] | None = None,
 ) -> list[Trajectory]:
     """Straight trajectories from the entry point to a regular grid of endpoints at ``depth_m``.
 
     ``counts`` = (points along x, points along y); ids run 0..nx*ny-1 with x varying fastest. The default
-    is the 15 x 7 grid at 3 mm pitch over x in [-21, 21] mm, y in [-9, 9] mm, 110 mm deep.
+    is the 15 x 7 grid at 3 mm pitch over x in [-21, 21] mm, y in [-9, 9] mm, 110 mm deep. Every endpoint
+    must lie in the foam ``foam_size_m`` (default: the default scene's).
     """
     depth = _positive("depth_m", depth_m)
     nx, ny = _counts("counts", counts)
     xs = _axis_positions(*_range("x_range_m", x_range_m), nx)
     ys = _axis_positions(*_range("y_range_m", y_range_m), ny)
     return [
-        straight((float(x), float(y), depth), trajectory_id=iy * nx + ix)
+        straight((float(x), float(y), depth), trajectory_id=iy * nx + ix, foam_size_m=foam_size_m)
         for iy, y in enumerate(ys)
         for ix, x in enumerate(xs)
     ]
@@ -439,8 +478,10 @@ def curved_set(
     training_counts: tuple[int, int] = (15, 7),
     counts: tuple[int, int] = (10, 10),
     amplitude_m: float = 0.01,
+    foam_size_m: Sequence[float] | None = None,
 ) -> list[Trajectory]:
-    """Curved evaluation trajectories with endpoints off the training grid.
+    """Curved evaluation trajectories with endpoints off the training grid, inside the foam ``foam_size_m``
+    (default: the default scene's).
 
     Endpoints form a ``counts`` grid at the training pitch, centred on the training grid and offset from
     it by half a pitch along x and y (so none is a training endpoint). Ids 0..n-1 carry the sine along
@@ -454,7 +495,13 @@ def curved_set(
     endpoints = [(float(x), float(y), depth) for y in ys for x in xs]
     axes: tuple[Axis, Axis] = ("x", "y")
     return [
-        curved(end, amplitude_m=amplitude_m, axis=axis, trajectory_id=a * len(endpoints) + i)
+        curved(
+            end,
+            amplitude_m=amplitude_m,
+            axis=axis,
+            trajectory_id=a * len(endpoints) + i,
+            foam_size_m=foam_size_m,
+        )
         for a, axis in enumerate(axes)
         for i, end in enumerate(endpoints)
     ]
@@ -464,7 +511,9 @@ def curved_set(
 EXPLORATION_ID_BASE = 1_000_000
 
 
-def exploration_curves(count: int, seed: int, around: Sequence[Trajectory]) -> list[Trajectory]:
+def exploration_curves(
+    count: int, seed: int, around: Sequence[Trajectory], foam_size_m: Sequence[float] | None = None
+) -> list[Trajectory]:
     """``count`` random curved trajectories for data aggregation around the straight lines ``around``.
 
     Endpoints are uniform over the square that circumscribes the endpoints of ``around`` (same centre,
@@ -491,7 +540,15 @@ def exploration_curves(count: int, seed: int, around: Sequence[Trajectory]) -> l
         amplitude = sign * depth * float(rng.uniform(0.036, 0.11))
         axis: Axis = "x" if rng.random() < 0.5 else "y"
         end = (float(x), float(y), depth)
-        curves.append(curved(end, amplitude_m=amplitude, axis=axis, trajectory_id=EXPLORATION_ID_BASE + i))
+        curves.append(
+            curved(
+                end,
+                amplitude_m=amplitude,
+                axis=axis,
+                trajectory_id=EXPLORATION_ID_BASE + i,
+                foam_size_m=foam_size_m,
+            )
+        )
     return curves
 
 

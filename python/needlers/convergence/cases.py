@@ -18,7 +18,6 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -30,13 +29,9 @@ from needlers.convergence.sampling import probe_points_m, sampled_displacements_
 from needlers.errors import NeedlersError
 from needlers.metrics import trajectory_metrics
 from needlers.runs import RunLog, run_closed_loop, run_open_loop
+from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
 from needlers.trajectories import curved, straight
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["CASES", "QUANTITIES", "CaseSet", "Quantity", "run_case"]
 
@@ -108,7 +103,7 @@ class CaseSet:
         """The set with its amplitude taken from the scene (scaled for :meth:`quick` sets)."""
         if self.curve_amplitude_m is not None:
             return self
-        amplitude = float(tomllib.loads(scene_toml)["trajectory"]["curve_amplitude_m"])
+        amplitude = resolve_scene(scene_toml).trajectory.curve_amplitude_m
         scale = (self.curve_end_m[2] / CaseSet().curve_end_m[2]) ** 2
         return replace(self, curve_amplitude_m=amplitude * scale)
 
@@ -147,7 +142,7 @@ def _pivot(scene_toml: str, cases: CaseSet, on_step: StepCallback | None) -> dic
 
 def _jacobians(scene_toml: str, cases: CaseSet, on_step: StepCallback | None) -> dict[str, Any]:
     sim = Simulator(scene_toml)
-    spacing = float(tomllib.loads(scene_toml)["interaction"]["coupling_spacing_m"])
+    spacing = resolve_scene(scene_toml).coupling_spacing_m
     trajectory = straight(cases.straight_end_m)
     sim.align_needle(trajectory.point(trajectory.length_m) - trajectory.point(0.0))
     speed, dt, lookahead = sim.insertion_speed_m_s, sim.dt_s, sim.lookahead_m

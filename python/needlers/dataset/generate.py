@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -52,12 +51,8 @@ from needlers.dataset.shards import (
     write_shard,
 )
 from needlers.errors import DatasetError, InvalidParameterError
+from needlers.scenes import resolve_scene
 from needlers.trajectories import Trajectory, training_grid
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 DATASETS_DIR = Path("datasets")
 CONTROLLER = "inverse"
@@ -123,21 +118,14 @@ def default_trajectories(
     scene_text: str, *, depth_m: float | None = None, counts: tuple[int, int] | None = None
 ) -> list[Trajectory]:
     """The training grid of the scene's ``[trajectory]`` section; ``depth_m``/``counts`` override it."""
-    try:
-        section = tomllib.loads(scene_text)["trajectory"]
-        x_range = tuple(section["grid_x_m"])
-        y_range = tuple(section["grid_y_m"])
-        scene_depth = section["depth_m"]
-        scene_counts = tuple(section["grid_counts"])
-    except (tomllib.TOMLDecodeError, KeyError, TypeError) as error:
-        raise DatasetError(
-            f"the scene's [trajectory] section cannot define the training grid: {error!r}"
-        ) from None
+    scene = resolve_scene(scene_text)
+    section = scene.trajectory
     return training_grid(
-        depth_m=scene_depth if depth_m is None else depth_m,
-        x_range_m=x_range,
-        y_range_m=y_range,
-        counts=scene_counts if counts is None else counts,
+        depth_m=section.depth_m if depth_m is None else depth_m,
+        x_range_m=section.grid_x_m,
+        y_range_m=section.grid_y_m,
+        counts=section.grid_counts if counts is None else counts,
+        foam_size_m=scene.foam_size_m,
     )
 
 

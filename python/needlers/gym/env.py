@@ -25,7 +25,6 @@ So a policy that maps ``(effector_mm, error_mm)`` to the command the rollout wou
 
 from __future__ import annotations
 
-import sys
 from typing import Any, SupportsFloat
 
 import gymnasium
@@ -39,13 +38,9 @@ from needlers.errors import DivergenceError, InvalidParameterError, SolverError
 from needlers.gym.path_sets import PathSource, resolve_paths
 from needlers.gym.reward import Reward, RewardKind, entry_gap_m
 from needlers.rollout import step_targets, steps_for
+from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
 from needlers.trajectories import Trajectory
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["ENV_ID", "NeedleSteeringEnv", "Observation"]
 
@@ -64,8 +59,8 @@ def _vector_space(bound: float) -> spaces.Box:
 def _reach_m(scene_toml: str) -> float:
     """A bound on every coordinate of the base and the tip [m]: the tip stays within a needle's length of
     the foam block (whose corners are within its diagonal of the origin), the base within one of the tip."""
-    scene = tomllib.loads(scene_toml)
-    return float(np.linalg.norm(scene["tissue"]["size_m"])) + 2.0 * float(scene["needle"]["length_m"])
+    scene = resolve_scene(scene_toml)
+    return float(np.linalg.norm(scene.foam_size_m)) + 2.0 * scene.needle_length_m
 
 
 class NeedleSteeringEnv(gymnasium.Env[dict[str, Any], _Array]):

@@ -13,10 +13,34 @@ from __future__ import annotations
 
 from needlers import _core
 
+__all__ = [
+    "BUILTIN_SCENES",
+    "PACKAGED",
+    "ResolvedScene",
+    "TrajectorySection",
+    "builtin_scene_text",
+    "resolve_scene",
+]
+
 PACKAGED: dict[str, str] = dict(_core.packaged_scenes())
+
+# A scene merged over the default scene and validated, read without building a simulator: ``scene_toml``
+# (every key), ``foam_size_m`` (x, y, z extent [m]; x, y centred on the axis, z from the top face down),
+# ``dt_s``, ``insertion_speed_m_s``, ``step_limit_m`` (largest base translation per step and axis [m]),
+# ``lookahead_m``, ``needle_radius_m``, ``needle_length_m``, ``coupling_spacing_m`` and ``trajectory``
+# (the ``[trajectory]`` section: ``depth_m``, ``grid_x_m``, ``grid_y_m``, ``grid_counts``,
+# ``target_noise_m``, ``curve_amplitude_m``, ``curved_grid_counts``).
+ResolvedScene = _core.ResolvedScene
+TrajectorySection = _core.TrajectorySection
 BUILTIN_SCENES: tuple[str, ...] = tuple(PACKAGED)
 
 
 def builtin_scene_text(name: str) -> str | None:
     """TOML text of the packaged scene ``name``, or ``None`` if there is no such scene."""
     return PACKAGED.get(name)
+
+
+def resolve_scene(scene_toml: str | None = None) -> ResolvedScene:
+    """``scene_toml`` (``None``: the default scene) merged over the default scene and validated; a bad
+    key or value is a :class:`~needlers.errors.ConfigError` naming it."""
+    return _core.resolve_scene(scene_toml)

@@ -27,7 +27,7 @@ mod _core {
     use super::reports::{PyCommand, PyStageTimings, PyStepReport};
 
     #[pymodule_export]
-    use super::scenes::packaged_scenes;
+    use super::scenes::{packaged_scenes, resolve_scene, PyResolvedScene, PyTrajectorySection};
 
     #[pymodule_export]
     use super::simulation::PySimulator;

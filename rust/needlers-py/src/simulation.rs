@@ -13,6 +13,7 @@ use crate::arrays::from_vectors;
 use crate::elm::PyElmPolicy;
 use crate::errors::{to_py_err, IntoPyResult};
 use crate::reports::{array3, PyCommand, PyStepReport};
+use crate::scenes::PyResolvedScene;
 
 fn vec3(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
@@ -44,6 +45,12 @@ impl PySimulator {
         }
         .map_err(|e| to_py_err(NeedlersError::from(e)))?;
         Self::build(config)
+    }
+
+    /// The resolved scene's facts (foam size, time step, trajectory section, ...).
+    #[getter]
+    fn scene(&self) -> PyResult<PyResolvedScene> {
+        PyResolvedScene::of(&self.config)
     }
 
     /// The exact resolved configuration as a complete TOML document.

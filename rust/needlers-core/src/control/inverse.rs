@@ -53,7 +53,7 @@ impl InverseController {
                 entry_weight: c.entry_weight,
                 regularisation: c.regularisation,
                 lookahead_weight: c.lookahead_weight,
-                step_limit_m: c.robot_speed_limit_m_s * config.simulation.dt_s,
+                step_limit_m: config.step_limit_m(),
             })?,
             lookahead_m: c.lookahead_m,
         })

@@ -202,7 +202,7 @@ impl Insertion {
 
     /// Largest base translation per step and axis (m).
     pub fn step_limit_m(&self) -> f64 {
-        self.config.controller.robot_speed_limit_m_s * self.dt_s()
+        self.config.step_limit_m()
     }
 
     /// Steps taken.

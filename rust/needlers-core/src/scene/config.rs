@@ -95,6 +95,11 @@ impl SceneConfig {
         Ok(config)
     }
 
+    /// Largest base translation per step and axis (m): the robot's speed limit over one step.
+    pub fn step_limit_m(&self) -> f64 {
+        self.controller.robot_speed_limit_m_s * self.simulation.dt_s
+    }
+
     /// Checks every value's range (and the few cross-section relations: inner radius below the
     /// outer, target depth inside the foam, trajectories within the foam's width).
     pub fn validate(&self) -> Result<(), ConfigError> {
