@@ -49,6 +49,7 @@ from needlers.recipes import training_of
 from needlers.rollout import ElmController, run_insertion, steps_for
 from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator, StepReport
+from needlers.training import PAPER_TEST_RMSE_MM
 from needlers.trajectories import Trajectory, curved_set
 
 __all__ = [
@@ -80,7 +81,6 @@ PAPER: dict[str, tuple[float, float]] = {
     "command/inverse": (2.69, 0.34),
     "command/elm": (0.91, 0.67),
 }
-PAPER_TEST_RMSE_MM = 0.164
 _END_TOLERANCE_MM = 1e-6
 _PREDICT_SAMPLES = 20_000
 _FINAL_STATE_KEY = "needlers_final_state"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
@@ -19,14 +18,12 @@ from rich.progress import (
 )
 
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP
+from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP, parse_grid
 from needlers.errors import InvalidParameterError
 from needlers.evaluate import EvaluationSummary, check_controllers
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.paths import read_paths
 from needlers.simulation import read_scene_file
-
-_GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
 
 def progress_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
@@ -46,18 +43,6 @@ def progress_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]
         progress.update(task, completed=done, total=total)
 
     return progress, on_run
-
-
-def parse_grid(text: str | None, option: str) -> tuple[int, int] | None:
-    """``NXxNY`` as two counts >= 1 (``None`` stays ``None``)."""
-    if text is None:
-        return None
-    match = _GRID.match(text)
-    if match is None or int(match[1]) < 1 or int(match[2]) < 1:
-        raise typer.BadParameter(
-            f"expected NXxNY with counts >= 1 (e.g. 15x7), got {text!r}", param_hint=option
-        )
-    return int(match[1]), int(match[2])
 
 
 def print_results(console: Console, summary: EvaluationSummary) -> None:

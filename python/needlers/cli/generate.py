@@ -2,30 +2,16 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import SCENE_HELP
+from needlers.cli._options import SCENE_HELP, parse_grid
 from needlers.dataset.generate import dataset_folder, default_trajectories, resolve_scene_toml
 from needlers.dataset.generate import generate as run_generate
 from needlers.simulation import read_scene_file
-
-_GRID = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
-
-
-def _grid(text: str | None) -> tuple[int, int] | None:
-    if text is None:
-        return None
-    match = _GRID.match(text)
-    if match is None or int(match[1]) < 1 or int(match[2]) < 1:
-        raise typer.BadParameter(
-            f"expected NXxNY with counts >= 1 (e.g. 15x7), got {text!r}", param_hint="--grid"
-        )
-    return int(match[1]), int(match[2])
 
 
 def generate(
@@ -54,7 +40,7 @@ def generate(
     ] = None,
 ) -> None:
     """Simulate straight insertions to a grid of endpoints and store one row per control step."""
-    counts = _grid(grid)
+    counts = parse_grid(grid, "--grid")
     with exit_on_error():
         scene_text = read_scene_file(scene) if scene is not None else None
         trajectories = None
