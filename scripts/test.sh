@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
 # Install the package with its test extras, then run every check. Used by the README and by .ci/run.
+# Each check prints its wall time, so a slow one is easy to spot.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python -m pip install --quiet --upgrade pip
-python -m pip install --quiet -e ".[test]"
-cargo fmt --all --check
-cargo clippy --workspace --all-targets -- -D warnings
-cargo test --workspace
-ruff check python tests
-ruff format --check python tests
-mypy
-python -m mypy.stubtest needlers._core
-python -m pytest -q
+
+run() {
+    local started=$SECONDS
+    echo "== $*"
+    "$@"
+    echo "== done in $((SECONDS - started)) s: $*"
+}
+
+run python -m pip install --quiet --upgrade pip
+run python -m pip install --quiet -e ".[test]"
+run cargo fmt --all --check
+run cargo clippy --workspace --all-targets -- -D warnings
+run cargo test --workspace
+run ruff check python tests
+run ruff format --check python tests
+run mypy
+run python -m mypy.stubtest needlers._core
+run python -m pytest -q
