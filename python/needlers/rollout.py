@@ -1,7 +1,8 @@
 """Closed-loop insertions: a controller steers the simulated needle along a trajectory, one row per step.
 
 Each step ``k`` the clean target is the trajectory point reached at time ``(k + 1) dt`` at the insertion
-speed (it stays at the end once reached), the noisy target adds ``U(-noise_m, noise_m)`` per axis, and the
+speed (it stays at the end once reached; with ``[trajectory] targets_follow_tissue`` the foam's material point
+there, :mod:`needlers.targets`), the noisy target adds ``U(-noise_m, noise_m)`` per axis, and the
 controller turns the effector position and the tip-to-(noisy)-target error into a base command:
 
 - ``"inverse"``: the inverse FE controller (QP on the linearised needle-tissue system, in Rust);
@@ -27,13 +28,12 @@ from typing import Any, Literal
 import numpy as np
 import polars as pl
 
-from needlers._arrays import FloatArray
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
 from needlers.paths import PathLimits, check_path
-from needlers.scenes import ResolvedScene
 from needlers.simulation import Simulator, StepReport
+from needlers.targets import StepTargets, step_targets, steps_for
 from needlers.trajectories import Trajectory
 
 __all__ = ["ElmController", "run_insertion", "step_targets", "steps_for"]
@@ -50,21 +50,6 @@ class ElmController:
 
     def __post_init__(self) -> None:
         self.policy = self.model.native_policy()
-
-
-def steps_for(trajectory: Trajectory, sim: Simulator | ResolvedScene) -> int:
-    """Control steps of an insertion in the scene of ``sim`` (a simulator or a resolved scene): until
-    the target reaches the trajectory's end."""
-    return int(np.ceil(trajectory.length_m / (sim.insertion_speed_m_s * sim.dt_s) - 1e-9))
-
-
-def step_targets(trajectory: Trajectory, sim: Simulator, k: int) -> tuple[FloatArray, FloatArray]:
-    """The clean target of step ``k`` (the path point reached at the step's end, ``(k + 1) dt``, at the
-    insertion speed) and the look-ahead point :attr:`Simulator.lookahead_m` further along the path [m]."""
-    speed, dt = sim.insertion_speed_m_s, sim.dt_s
-    clean = trajectory.target_at((k + 1) * dt, speed)
-    travelled = min((k + 1) * dt * speed, trajectory.length_m)
-    return clean, trajectory.point_beyond(travelled + sim.lookahead_m)
 
 
 def run_insertion(
@@ -106,7 +91,8 @@ def run_insertion(
     start = trajectory.point(0.0)
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
     rng = np.random.default_rng(seed)
-    total = steps_for(trajectory, sim)
+    targets = StepTargets(trajectory, sim)
+    total = targets.steps
     dt = sim.dt_s
     columns: dict[str, list[Any]] = {c.name: [] for c in COLUMNS}
     if on_start is not None:
@@ -115,7 +101,7 @@ def run_insertion(
         # The look-ahead target is the clean path ahead: the noise perturbs where the target is, not
         # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
         # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
-        clean, ahead = step_targets(trajectory, sim, k)
+        clean, ahead = targets.command(k)
         noise = rng.uniform(-noise_m, noise_m, 3) if noise_m > 0 else np.zeros(3)
         target = clean + noise
         effector = sim.base_position_m
@@ -148,7 +134,7 @@ def run_insertion(
             ("effector", effector),
             ("error", error),
             ("command", displacement),
-            ("target", clean),
+            ("target", targets.reached(k)),
             ("noise", noise),
             ("tip", tip),
         ):

@@ -153,6 +153,32 @@ class Simulator:
         return self._core.needle_internal_forces()
 
     @property
+    def targets_follow_tissue(self) -> bool:
+        """Whether the targets are material points of the foam (``[trajectory] targets_follow_tissue``)."""
+        return self._core.targets_follow_tissue
+
+    @property
+    def support_displacement_m(self) -> FloatArray:
+        """Displacement of the foam's fixed faces from their rest place now [m] (``[tissue.motion]``; zero
+        without it)."""
+        return self._core.support_displacement_m
+
+    def locate_rest_points(self, points_m: Any) -> tuple[np.ndarray[Any, np.dtype[np.int64]], FloatArray]:
+        """The foam's material points at the rest positions ``points_m`` (K, 3) [m]: their tetrahedra (K,),
+        ``-1`` for a point outside the foam, and barycentric weights (K, 4)."""
+        points = np.ascontiguousarray(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
+        return self._core.locate_rest_points(points)
+
+    def material_positions_m(self, tets: Any, weights: Any, ahead_s: float = 0.0) -> FloatArray:
+        """Current positions (K, 3) [m] of material points (from :meth:`locate_rest_points`), each moved on by
+        ``ahead_s`` seconds at its current velocity."""
+        return self._core.material_positions_m(
+            np.ascontiguousarray(tets, dtype=np.int64),
+            np.ascontiguousarray(weights, dtype=np.float64),
+            float(ahead_s),
+        )
+
+    @property
     def lookahead_m(self) -> float:
         """Look-ahead distance of the inverse controller [m] (``[controller] lookahead_m``; 0: off)."""
         return self._core.lookahead_m

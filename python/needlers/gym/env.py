@@ -12,9 +12,11 @@ into the foam and the entry point (the remote centre of motion) at the origin.
   per axis (1 mm on the default scene); actions outside it are clipped to it. The base's orientation always
   follows the remote centre of motion.
 - Step ``k`` aims at the path point reached at ``(k + 1) dt`` at the insertion speed (the rule of
-  :func:`needlers.rollout.step_targets`); its reward (:class:`~needlers.gym.reward.Reward`) scores the tip
-  after the step against that clean target.
-- The episode terminates after :func:`needlers.rollout.steps_for` steps, when the target has reached the
+  :func:`needlers.targets.step_targets`); its reward (:class:`~needlers.gym.reward.Reward`) scores the tip
+  after the step against that clean target. With the scene's ``[trajectory] targets_follow_tissue`` the
+  targets are the foam's material points (:class:`needlers.targets.StepTargets`): the observation refers to
+  the target's predicted place at the end of the step, the reward to where it is then.
+- The episode terminates after :func:`needlers.targets.steps_for` steps, when the target has reached the
   path's end. It is truncated when the simulation fails (:class:`~needlers.errors.DivergenceError` or
   :class:`~needlers.errors.SolverError`): ``info["truncation_reason"]`` names the error, the observation
   is the last one computed, the reward scores the tip before the failed step; reset to go on.
@@ -37,9 +39,9 @@ from needlers._arrays import FloatArray
 from needlers.errors import DivergenceError, InvalidParameterError, SolverError
 from needlers.gym.path_sets import PathSource, resolve_paths
 from needlers.gym.reward import Reward, RewardKind, entry_gap_m
-from needlers.rollout import step_targets, steps_for
 from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
+from needlers.targets import StepTargets
 from needlers.trajectories import Trajectory
 
 __all__ = ["ENV_ID", "NeedleSteeringEnv", "Observation"]
@@ -145,7 +147,8 @@ class NeedleSteeringEnv(gymnasium.Env[dict[str, Any], _Array]):
 
     def _aim(self) -> None:
         """Targets of the coming step and the observation that refers to them."""
-        clean, self._ahead_m = step_targets(self.trajectory, self._sim, self._step)
+        # After the last step the observation refers to the path's end, as the last step's target.
+        clean, self._ahead_m = self._targets.command(min(self._step, self._steps - 1))
         noise = self.np_random.uniform(-self.noise_mm, self.noise_mm, 3) if self.noise_mm > 0 else 0.0
         self._clean_m = clean
         self._target_m = clean + np.asarray(noise) / _MM
@@ -188,7 +191,8 @@ class NeedleSteeringEnv(gymnasium.Env[dict[str, Any], _Array]):
         start = self._trajectory.point(0.0)
         self._sim.align_needle(self._trajectory.point(self._trajectory.length_m) - start)
         self._step = 0
-        self._steps = steps_for(self._trajectory, self._sim)
+        self._targets = StepTargets(self._trajectory, self._sim)
+        self._steps = self._targets.steps
         self._done = False
         self._aim()
         info = {"path_index": self._path_index, "steps": self._steps}
@@ -212,6 +216,8 @@ class NeedleSteeringEnv(gymnasium.Env[dict[str, Any], _Array]):
             reward = self.reward_rule(error_mm, gap_mm)
             return self._copy_observation(), reward, False, True, info
         tip_m = report.tip_position_m
+        # Scored against the target where it is after the step (it moves with a moving foam).
+        self._clean_m = self._targets.reached(self._step)
         error_mm = float(np.linalg.norm(tip_m - self._clean_m)) * _MM
         gap_mm = entry_gap_m(self._sim) * _MM
         info.update(

@@ -3,13 +3,14 @@
 
 use nalgebra::Vector3;
 use needlers_core::control::ControlledInsertion;
+use needlers_core::insertion::MaterialPoint;
 use needlers_core::scene::SceneConfig;
 use needlers_core::NeedlersError;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::arrays::from_vectors;
+use crate::arrays::{from_vectors, to_vectors};
 use crate::elm::PyElmPolicy;
 use crate::errors::{to_py_err, IntoPyResult};
 use crate::reports::{array3, PyCommand, PyStepReport};
@@ -141,6 +142,77 @@ impl PySimulator {
             .insertion()
             .entry_point_m()
             .map(|p| array3(py, &p))
+    }
+
+    /// Whether the scene's targets are material points of the foam (`trajectory.targets_follow_tissue`).
+    #[getter]
+    fn targets_follow_tissue(&self) -> bool {
+        self.config.trajectory.targets_follow_tissue
+    }
+
+    /// Displacement of the foam's fixed faces from their rest place now (m): zero without
+    /// `[tissue.motion]`.
+    #[getter]
+    fn support_displacement_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let sim = self.inner.insertion();
+        array3(py, &sim.support_displacement_m(sim.time_s()))
+    }
+
+    /// Material points at the rest positions `points_m` (K, 3) [m]: their elements (K,) int64, -1
+    /// outside the foam, and barycentric weights (K, 4).
+    #[allow(clippy::type_complexity)]
+    fn locate_rest_points<'py>(
+        &self,
+        py: Python<'py>,
+        points_m: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray2<f64>>)> {
+        let points = to_vectors("points_m", &points_m)?;
+        let found = self.inner.insertion().locate_rest_points(&points);
+        let tets: Vec<i64> = found
+            .iter()
+            .map(|m| m.map_or(-1, |m| m.tet as i64))
+            .collect();
+        let weights: Vec<Vec<f64>> = found
+            .iter()
+            .map(|m| m.map_or(vec![0.0; 4], |m| m.weights.to_vec()))
+            .collect();
+        Ok((tets.into_pyarray(py), PyArray2::from_vec2(py, &weights)?))
+    }
+
+    /// Current positions (K, 3) [m] of the material points (`tets` (K,), `weights` (K, 4)), each
+    /// moved on by `ahead_s` seconds at its current velocity.
+    #[pyo3(signature = (tets, weights, ahead_s=0.0))]
+    fn material_positions_m<'py>(
+        &self,
+        py: Python<'py>,
+        tets: PyReadonlyArray1<'py, i64>,
+        weights: PyReadonlyArray2<'py, f64>,
+        ahead_s: f64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (tets, weights) = (tets.as_array(), weights.as_array());
+        if weights.shape() != [tets.len(), 4] || !ahead_s.is_finite() {
+            return Err(to_py_err(NeedlersError::invalid(
+                "weights",
+                format!(
+                    "shape {:?} for {} elements, ahead_s {ahead_s}",
+                    weights.shape(),
+                    tets.len()
+                ),
+                "shape (K, 4) beside K elements, and a finite ahead_s (s)",
+            )));
+        }
+        let points: Vec<MaterialPoint> = tets
+            .iter()
+            .zip(weights.rows())
+            .map(|(&tet, w)| MaterialPoint {
+                tet: usize::try_from(tet).unwrap_or(usize::MAX),
+                weights: [w[0], w[1], w[2], w[3]],
+            })
+            .collect();
+        let positions = self.inner
+            .insertion()
+            .material_positions_m(&points, ahead_s).py_err()?;
+        Ok(from_vectors(py, &positions))
     }
 
     /// Tissue node positions (N, 3) [m].

@@ -22,6 +22,7 @@ mod finish;
 mod frame;
 mod interface;
 mod material;
+mod motion;
 mod report;
 mod rows;
 mod sensitivity;

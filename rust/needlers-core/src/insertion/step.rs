@@ -47,6 +47,7 @@ impl Insertion {
         let (b, q) = (self.needle.positions()[0], self.needle.orientations()[0]);
         self.needle.set_base_pose(b, q)?;
 
+        self.move_supports_for_step()?;
         let t0 = Instant::now();
         self.needle.assemble_step(dt, &self.needle_loads)?;
         self.tissue.assemble_step(dt, &self.tissue_loads)?;

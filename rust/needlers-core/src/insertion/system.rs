@@ -10,7 +10,7 @@ use super::rows::{Block, SparseRow};
 use crate::constraints::{ConstraintSolver, Law, SolveReport};
 use crate::error::Result;
 use crate::needle::{rcm_orientation, Needle, NodalLoads};
-use crate::scene::SceneConfig;
+use crate::scene::{SceneConfig, SupportMotion};
 use crate::tissue::Tissue;
 
 /// A coupling point: a tissue material point the needle passes through.
@@ -91,6 +91,8 @@ pub(crate) struct StepWork {
     pub(crate) needle_scratch: Vec<f64>,
     pub(crate) tissue_scratch: Vec<f64>,
     pub(crate) timings: super::report::StageTimings,
+    /// The fixed faces' positions at the end of the step (m, per node), under `[tissue.motion]`.
+    pub(crate) support_targets: Vec<Vector3<f64>>,
 }
 
 /// Tissue, needle, robot base and their constraint-based interaction, stepped in time.
@@ -113,6 +115,8 @@ pub struct Insertion {
     pub(crate) needle_loads: NodalLoads,
     pub(crate) step_index: usize,
     pub(crate) time_s: f64,
+    /// `[tissue.motion]`, evaluated (a recording read once, here).
+    pub(crate) support_motion: Option<SupportMotion>,
 }
 
 impl std::fmt::Debug for Insertion {
@@ -159,6 +163,12 @@ impl Insertion {
             .map(|v| (6.0 * v).cbrt())
             .fold(f64::INFINITY, f64::min);
         interface.check_mesh(smallest)?;
+        let support_motion = config
+            .tissue
+            .motion
+            .as_ref()
+            .map(|m| m.support_motion())
+            .transpose()?;
         Ok(Self {
             config,
             tissue,
@@ -172,6 +182,7 @@ impl Insertion {
             needle_loads,
             step_index: 0,
             time_s: 0.0,
+            support_motion,
         })
     }
 

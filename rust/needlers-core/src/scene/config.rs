@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 use toml::Table;
 
 use super::error::ConfigError;
-use super::schema::{check_keys, coerce_integers, deep_merge, wrong_type};
+use super::schema::{
+    check_complete, check_known, coerce_integers, deep_merge, wrong_type, OPTIONAL_KEYS_TOML,
+};
 use super::sections::{
     ControllerConfig, InteractionConfig, NeedleConfig, SimulationConfig, TissueConfig,
     TrajectoryConfig,
@@ -73,17 +75,20 @@ impl SceneConfig {
     }
 
     fn parse(text: &str, source_name: &str, over_defaults: bool) -> Result<Self, ConfigError> {
-        let schema = parse_table(DEFAULT_SCENE_TOML, DEFAULT_NAME)?;
+        let defaults = parse_table(DEFAULT_SCENE_TOML, DEFAULT_NAME)?;
+        let mut known = defaults.clone();
+        deep_merge(&mut known, parse_table(OPTIONAL_KEYS_TOML, DEFAULT_NAME)?);
         let user = parse_table(text, source_name)?;
-        check_keys(&user, &schema, "", !over_defaults)?;
+        check_known(&user, &known, "")?;
         let mut doc = if over_defaults {
-            let mut merged = schema.clone();
+            let mut merged = defaults;
             deep_merge(&mut merged, user);
             merged
         } else {
+            check_complete(&user, &defaults, "")?;
             user
         };
-        coerce_integers(&mut doc, &schema);
+        coerce_integers(&mut doc, &known);
         Self::from_table(doc)
     }
 

@@ -12,6 +12,7 @@
 
 mod config;
 mod error;
+mod motion;
 mod packaged;
 mod schema;
 mod sections;
@@ -19,6 +20,7 @@ mod validate;
 
 pub use config::{SceneConfig, DEFAULT_SCENE_TOML};
 pub use error::ConfigError;
+pub use motion::{SupportMotion, TissueMotionConfig, RECORDING_HEADER};
 pub use packaged::{packaged_scene_names, packaged_scene_toml, PACKAGED_SCENES};
 pub use sections::{
     ControllerConfig, FoamFace, GradingConfig, InteractionConfig, NeedleConfig, SimulationConfig,

@@ -14,14 +14,26 @@ fn full_key(prefix: &str, key: &str) -> String {
     }
 }
 
+/// Keys a scene may set that the built-in default scene leaves out, so that the default scene's
+/// content (and the hash that models and results record) stays what it was before they existed.
+/// Their meaning, units and defaults are documented in `default_scene.toml` beside the others;
+/// here only their names and types, for the unknown-key check and integer coercion. Which keys
+/// each `tissue.motion.kind` takes is the deserialiser's check (`TissueMotionConfig`).
+pub(crate) const OPTIONAL_KEYS_TOML: &str = r#"
+[tissue.motion]
+kind = "sine"
+amplitude_m = [0.0, 0.0, 0.0]
+frequency_hz = 0.0
+phase_rad = 0.0
+recording_csv = ""
+
+[trajectory]
+targets_follow_tissue = false
+"#;
+
 /// Checks that every key of `doc` exists in `schema` (recursively, with tables where the schema has
-/// tables) and, if `require_all`, that every schema key is present in `doc`.
-pub(crate) fn check_keys(
-    doc: &Table,
-    schema: &Table,
-    prefix: &str,
-    require_all: bool,
-) -> Result<(), ConfigError> {
+/// tables).
+pub(crate) fn check_known(doc: &Table, schema: &Table, prefix: &str) -> Result<(), ConfigError> {
     for (key, value) in doc {
         let key_path = full_key(prefix, key);
         let Some(expected) = schema.get(key) else {
@@ -32,7 +44,7 @@ pub(crate) fn check_keys(
         };
         match (value, expected) {
             (Value::Table(sub), Value::Table(sub_schema)) => {
-                check_keys(sub, sub_schema, &key_path, require_all)?;
+                check_known(sub, sub_schema, &key_path)?;
             }
             (other, Value::Table(_)) => {
                 return Err(ConfigError::WrongType {
@@ -49,11 +61,23 @@ pub(crate) fn check_keys(
             _ => {}
         }
     }
-    if require_all {
-        if let Some(key) = schema.keys().find(|k| !doc.contains_key(*k)) {
-            return Err(ConfigError::MissingKey {
-                key: full_key(prefix, key),
-            });
+    Ok(())
+}
+
+/// Checks that every key of `required` is present in `doc` (recursively).
+pub(crate) fn check_complete(
+    doc: &Table,
+    required: &Table,
+    prefix: &str,
+) -> Result<(), ConfigError> {
+    for (key, expected) in required {
+        let key_path = full_key(prefix, key);
+        match (doc.get(key), expected) {
+            (None, _) => return Err(ConfigError::MissingKey { key: key_path }),
+            (Some(Value::Table(sub)), Value::Table(sub_required)) => {
+                check_complete(sub, sub_required, &key_path)?;
+            }
+            _ => {}
         }
     }
     Ok(())

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::motion::TissueMotionConfig;
 use crate::error::Result;
 use crate::mesh::{BoxGrid, Grading, TetMesh};
 
@@ -49,6 +50,11 @@ pub struct TissueConfig {
     pub fixed_faces: Vec<FoamFace>,
     /// `[tissue.grading]`: a graded grid instead of the uniform `cells`. Default off.
     pub grading: GradingConfig,
+    /// `[tissue.motion]`: the fixed faces' prescribed motion. Optional and absent by default (the
+    /// faces stay put); left out of the written scene when absent, so that scenes without it keep
+    /// their content hash.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<TissueMotionConfig>,
 }
 
 impl TissueConfig {
@@ -188,4 +194,13 @@ pub struct TrajectoryConfig {
     pub curve_amplitude_m: f64,
     /// Curved-trajectory endpoint grid counts along x, y (`>= 1`). Default `[10, 10]`.
     pub curved_grid_counts: [usize; 2],
+    /// Targets are material points of the foam (located in the rest mesh at the start of an
+    /// insertion) and move with it. Optional, default `false`; left out of the written scene when
+    /// false, as `tissue.motion` is when absent.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub targets_follow_tissue: bool,
+}
+
+fn is_false(value: &bool) -> bool {
+    !value
 }

@@ -106,6 +106,9 @@ fn tissue(t: &TissueConfig) -> Check {
             );
         }
     }
+    if let Some(motion) = &t.motion {
+        motion.support_motion()?;
+    }
     Ok(())
 }
 

@@ -16,6 +16,8 @@
 //! Quasi-static mode (`M = 0`): `A = -K`, `b = f(x_t) + f_ext` (N), and the unknown is a
 //! displacement `dx` (m); `x_{t+1} = x_t + dx`, velocities stay zero.
 //!
+//! Fixed nodes moved by [`Tissue::move_supports`] add their coupling to `b` (see `supports`).
+//!
 //! Phases: [`Tissue::assemble_step`] (or [`Tissue::assemble_quasi_static`]) → [`Tissue::free_motion`]
 //! → any number of [`Tissue::solve_with_factor`] / [`Tissue::apply_correction`] →
 //! [`Tissue::commit`]. [`Tissue::step`] runs them without corrections.
@@ -81,6 +83,10 @@ pub(crate) struct StepState {
     increment: Vec<f64>,
     next_x: Vec<Vector3<f64>>,
     next_v: Vec<Vector3<f64>>,
+    /// End-of-step velocities of the fixed nodes (m/s; zero elsewhere), see `supports`.
+    pub(super) support_velocity: Vec<Vector3<f64>>,
+    /// The fixed nodes' coupling increment (zero elsewhere), see `supports`.
+    pub(super) support_shift: Vec<Vector3<f64>>,
     timings: StepTimings,
 }
 
@@ -93,6 +99,8 @@ impl StepState {
             increment: vec![0.0; dofs],
             next_x: vec![Vector3::zeros(); nodes],
             next_v: vec![Vector3::zeros(); nodes],
+            support_velocity: vec![Vector3::zeros(); nodes],
+            support_shift: vec![Vector3::zeros(); nodes],
             timings: StepTimings::default(),
         }
     }
@@ -160,6 +168,13 @@ impl Tissue {
         self.force.copy_from_slice(f_ext);
         for (e, r) in self.elements.iter().zip(&self.rotations) {
             e.add_force(r, &self.x, c_v, &self.v, &mut self.force);
+        }
+        let dt = match mode {
+            Mode::Dynamic { dt } => Some(dt),
+            Mode::QuasiStatic => None,
+        };
+        if self.support_increments(dt, c_v) {
+            self.add_support_coupling();
         }
         let damping_m = if matches!(mode, Mode::Dynamic { .. }) {
             r_m
@@ -377,6 +392,12 @@ impl Tissue {
                     step.next_x[n] = self.x[n] + dt * step.next_v[n];
                 }
                 Mode::QuasiStatic => step.next_x[n] = self.x[n] + d,
+            }
+        }
+        for (n, _) in self.fixed.iter().enumerate().filter(|(_, &fixed)| fixed) {
+            step.next_x[n] = self.support_end[n];
+            if let Mode::Dynamic { .. } = step.mode {
+                step.next_v[n] = step.support_velocity[n];
             }
         }
     }

@@ -1,5 +1,6 @@
 //! Tissue model: co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, "polar"
-//! method) with lumped mass, Rayleigh damping, eliminated fixed nodes, static solves and a phased
+//! method) with lumped mass, Rayleigh damping, eliminated fixed nodes (which a step may move:
+//! `supports`), static solves and a phased
 //! backward-Euler step for constraint-based interaction. Elements may invert: the sign-fixed
 //! rotation keeps their forces finite and restoring, and [`InversionStats`] counts them.
 //!
@@ -12,6 +13,7 @@ mod material;
 mod model;
 mod polar;
 mod statics;
+mod supports;
 mod system;
 mod tangent;
 

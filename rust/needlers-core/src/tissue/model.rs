@@ -15,8 +15,8 @@ use crate::sparse::{FactorKind, FactorOrdering};
 /// A deformable body of co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, method
 /// "polar") with lumped mass and Rayleigh damping.
 ///
-/// Fixed nodes are eliminated from the system (no penalty): they never move during a step or a
-/// solve. State: node positions `x` (m) and velocities `v` (m/s), world frame, one per mesh node.
+/// Fixed nodes are eliminated from the system (no penalty): they stay put during a static solve
+/// and move during a step only as [`Tissue::move_supports`] prescribes. State: node positions `x` (m) and velocities `v` (m/s), world frame, one per mesh node.
 #[derive(Debug)]
 pub struct Tissue {
     pub(super) mesh: TetMesh,
@@ -29,6 +29,9 @@ pub struct Tissue {
     pub(super) system: ReducedSystem,
     pub(super) x: Vec<Vector3<f64>>,
     pub(super) v: Vec<Vector3<f64>>,
+    /// Where each fixed node is at the end of the next step (m; free nodes' entries unused):
+    /// where it is, unless [`Tissue::move_supports`] prescribed a motion.
+    pub(super) support_end: Vec<Vector3<f64>>,
     /// Scratch: one rotation per element, the node force buffer and a reduced vector.
     pub(super) rotations: Vec<Matrix3<f64>>,
     /// The same rotations as unit quaternions: warm starts of the next polar decomposition.
@@ -134,6 +137,7 @@ impl Tissue {
             step: StepState::new(n, dofs.dim()),
             tangent: TangentState::default(),
             v: vec![Vector3::zeros(); n],
+            support_end: x.clone(),
             x,
             mesh,
             material,
@@ -242,6 +246,7 @@ impl Tissue {
     pub fn set_positions(&mut self, positions: &[Vector3<f64>]) -> Result<()> {
         check_node_vectors("positions", positions, self.x.len())?;
         self.x.copy_from_slice(positions);
+        self.support_end.copy_from_slice(positions);
         self.step.cancel();
         Ok(())
     }

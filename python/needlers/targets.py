@@ -1,0 +1,101 @@
+"""The targets of an insertion's steps, fixed in the world or carried by the foam.
+
+Step ``k`` aims at the trajectory point reached at the end of the step, ``(k + 1) dt`` at the insertion speed
+(:func:`step_targets`). With the scene's ``[trajectory] targets_follow_tissue = true`` every such point (and its
+look-ahead point) is instead a material point of the foam, located in the rest mesh when the insertion starts,
+and its position is read from the deformed mesh:
+
+- :meth:`StepTargets.command` is what the controller aims at: the material point where it is now, moved on by
+  one step at its current velocity (its predicted place at the end of the step, when the tip is measured);
+- :meth:`StepTargets.reached` is what the step is scored against: the material point where it is at the end of
+  the step (call it after the step).
+
+Without the option both are the fixed trajectory point. Look-ahead points beyond the foam (past the end of a
+deep path) stay fixed in the world: there is no material there to carry them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from needlers._arrays import FloatArray
+from needlers.errors import InvalidParameterError
+from needlers.scenes import ResolvedScene
+from needlers.simulation import Simulator
+from needlers.trajectories import Trajectory
+
+__all__ = ["StepTargets", "step_targets", "steps_for"]
+
+
+def steps_for(trajectory: Trajectory, sim: Simulator | ResolvedScene) -> int:
+    """Control steps of an insertion in the scene of ``sim`` (a simulator or a resolved scene): until
+    the target reaches the trajectory's end."""
+    return int(np.ceil(trajectory.length_m / (sim.insertion_speed_m_s * sim.dt_s) - 1e-9))
+
+
+def step_targets(trajectory: Trajectory, sim: Simulator, k: int) -> tuple[FloatArray, FloatArray]:
+    """The clean target of step ``k`` (the path point reached at the step's end, ``(k + 1) dt``, at the
+    insertion speed) and the look-ahead point :attr:`Simulator.lookahead_m` further along the path [m], both
+    fixed in the world."""
+    speed, dt = sim.insertion_speed_m_s, sim.dt_s
+    clean = trajectory.target_at((k + 1) * dt, speed)
+    travelled = min((k + 1) * dt * speed, trajectory.length_m)
+    return clean, trajectory.point_beyond(travelled + sim.lookahead_m)
+
+
+class StepTargets:
+    """Every step's target and look-ahead point of one insertion of ``trajectory`` on ``sim``.
+
+    Build it before the first step (the foam must be at rest for the targets to be located in its rest mesh).
+    """
+
+    def __init__(self, trajectory: Trajectory, sim: Simulator) -> None:
+        self._sim = sim
+        self.steps = steps_for(trajectory, sim)
+        pairs = [step_targets(trajectory, sim, k) for k in range(self.steps)]
+        self._world = np.array([p[0] for p in pairs]).reshape(-1, 3)
+        self._world_ahead = np.array([p[1] for p in pairs]).reshape(-1, 3)
+        self.follow_tissue = sim.targets_follow_tissue
+        if not self.follow_tissue:
+            return
+        if sim.step_index != 0:
+            raise InvalidParameterError(
+                "targets that follow the tissue are located at rest: build StepTargets before the first step"
+            )
+        self._tets, self._weights = sim.locate_rest_points(self._world)
+        outside = np.flatnonzero(self._tets < 0)
+        if outside.size:
+            k = int(outside[0])
+            raise InvalidParameterError(
+                f"the target of step {k} at {np.round(self._world[k] * 1e3, 3).tolist()} mm is outside the "
+                "foam, so it cannot follow the tissue ([trajectory] targets_follow_tissue)"
+            )
+        self._ahead_tets, self._ahead_weights = sim.locate_rest_points(self._world_ahead)
+
+    def _check(self, k: int) -> None:
+        if not 0 <= k < self.steps:
+            raise InvalidParameterError(f"step `k` must be in [0, {self.steps - 1}], got {k}")
+
+    def _carried(self, tets: np.ndarray, weights: np.ndarray, k: int, ahead_s: float) -> FloatArray:
+        position: FloatArray = self._sim.material_positions_m(tets[k : k + 1], weights[k : k + 1], ahead_s)[0]
+        return position
+
+    def command(self, k: int) -> tuple[FloatArray, FloatArray]:
+        """The clean target of step ``k`` and its look-ahead point [m], as the controller sees them before
+        the step."""
+        self._check(k)
+        if not self.follow_tissue:
+            return self._world[k].copy(), self._world_ahead[k].copy()
+        dt = self._sim.dt_s
+        target = self._carried(self._tets, self._weights, k, dt)
+        if self._ahead_tets[k] < 0:
+            return target, self._world_ahead[k].copy()
+        return target, self._carried(self._ahead_tets, self._ahead_weights, k, dt)
+
+    def reached(self, k: int) -> FloatArray:
+        """Where step ``k``'s target is at the end of the step [m] (call after the step): the tip after the
+        step is scored against it."""
+        self._check(k)
+        if not self.follow_tissue:
+            return self._world[k].copy()
+        return self._carried(self._tets, self._weights, k, 0.0)
