@@ -1,9 +1,9 @@
 """The targets of an insertion's steps, fixed in the world or carried by the foam.
 
 Step ``k`` aims at the trajectory point reached at the end of the step, ``(k + 1) dt`` at the insertion speed
-(:func:`step_targets`). With the scene's ``[trajectory] targets_follow_tissue = true`` every such point (and its
-look-ahead point) is instead a material point of the foam, located in the rest mesh when the insertion starts,
-and its position is read from the deformed mesh:
+(:func:`step_targets`). With the scene's ``[trajectory] targets_follow_tissue = true`` every such point (and
+its look-ahead point) is instead a material point of the foam, located in the rest mesh when the insertion
+starts, and its position is read from the deformed mesh:
 
 - :meth:`StepTargets.command` is what the controller aims at: the material point where it is now, moved on by
   one step at its current velocity (its predicted place at the end of the step, when the tip is measured);
@@ -43,6 +43,11 @@ def step_targets(trajectory: Trajectory, sim: Simulator, k: int) -> tuple[FloatA
     return clean, trajectory.point_beyond(travelled + sim.lookahead_m)
 
 
+def _row(points: FloatArray, k: int) -> FloatArray:
+    row: FloatArray = points[k].copy()
+    return row
+
+
 class StepTargets:
     """Every step's target and look-ahead point of one insertion of ``trajectory`` on ``sim``.
 
@@ -53,8 +58,8 @@ class StepTargets:
         self._sim = sim
         self.steps = steps_for(trajectory, sim)
         pairs = [step_targets(trajectory, sim, k) for k in range(self.steps)]
-        self._world = np.array([p[0] for p in pairs]).reshape(-1, 3)
-        self._world_ahead = np.array([p[1] for p in pairs]).reshape(-1, 3)
+        self._world: FloatArray = np.array([p[0] for p in pairs], dtype=np.float64).reshape(-1, 3)
+        self._world_ahead: FloatArray = np.array([p[1] for p in pairs], dtype=np.float64).reshape(-1, 3)
         self.follow_tissue = sim.targets_follow_tissue
         if not self.follow_tissue:
             return
@@ -85,11 +90,11 @@ class StepTargets:
         the step."""
         self._check(k)
         if not self.follow_tissue:
-            return self._world[k].copy(), self._world_ahead[k].copy()
+            return _row(self._world, k), _row(self._world_ahead, k)
         dt = self._sim.dt_s
         target = self._carried(self._tets, self._weights, k, dt)
         if self._ahead_tets[k] < 0:
-            return target, self._world_ahead[k].copy()
+            return target, _row(self._world_ahead, k)
         return target, self._carried(self._ahead_tets, self._ahead_weights, k, dt)
 
     def reached(self, k: int) -> FloatArray:
@@ -97,5 +102,5 @@ class StepTargets:
         step is scored against it."""
         self._check(k)
         if not self.follow_tissue:
-            return self._world[k].copy()
+            return _row(self._world, k)
         return self._carried(self._tets, self._weights, k, 0.0)
