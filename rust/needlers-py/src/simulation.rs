@@ -209,9 +209,11 @@ impl PySimulator {
                 weights: [w[0], w[1], w[2], w[3]],
             })
             .collect();
-        let positions = self.inner
+        let positions = self
+            .inner
             .insertion()
-            .material_positions_m(&points, ahead_s).py_err()?;
+            .material_positions_m(&points, ahead_s)
+            .py_err()?;
         Ok(from_vectors(py, &positions))
     }
 

@@ -38,20 +38,22 @@ fn a_scripted_insertion_under_a_breathing_motion_stays_finite_and_follows_the_su
             );
         }
         assert!(report.tip_position_m.iter().all(|c| c.is_finite()));
-        // Bounded: no node strays more than 10 mm from where the rigidly moved block puts it.
+        // Bounded: no node strays more than 2 mm from where the rigidly moved block puts it (0.28 mm
+        // measured: the needle's own push on the foam).
         for (x, x0) in sim.tissue().positions().iter().zip(&rest) {
             largest_relative = largest_relative.max((x - x0 - d).norm());
         }
     }
     assert!(sim.punctured());
-    assert!(largest_relative < 0.01, "{largest_relative} m");
+    assert!(largest_relative < 0.002, "{largest_relative} m");
     // The foam carries the entry point with it: its lateral (x) displacement is most of the
     // supports' (the needle, held at the fixed remote centre of motion, holds it back a little).
     let d = sine_displacement(sim.time_s());
     let entry = sim.entry_point_m().unwrap() - sim.entry_rest_point_m().unwrap();
     println!("supports {d:?} m, entry point {entry:?} m, largest departure {largest_relative} m");
+    let share = entry.x / d.x;
     assert!(
-        entry.x > 0.5 * d.x && entry.x < 1.1 * d.x,
+        d.x.abs() > 1e-3 && share > 0.5 && share < 1.1,
         "{entry:?} vs {d:?}"
     );
 }
