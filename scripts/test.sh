@@ -12,7 +12,8 @@ run() {
 }
 
 run python -m pip install --quiet --upgrade pip
-run python -m pip install --quiet -e ".[test]"
+# Verbose: the Rust build's progress (one line per crate compiled) instead of minutes of silence.
+run python -m pip install --verbose -e ".[test]"
 run cargo fmt --all --check
 run cargo clippy --workspace --all-targets -- -D warnings
 run cargo test --workspace
