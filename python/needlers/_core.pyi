@@ -13,6 +13,9 @@ _V3 = tuple[float, float, float] | list[float]
 _Q = tuple[float, float, float, float] | list[float]
 
 __all__ = [
+    "MAX_BOX_NODES",
+    "MAX_GRID_TRAJECTORIES",
+    "MAX_NEEDLE_ELEMENTS",
     "VERSION",
     "Command",
     "ElmPolicy",
@@ -33,6 +36,9 @@ __all__ = [
 ]
 
 VERSION: str
+MAX_BOX_NODES: int
+MAX_GRID_TRAJECTORIES: int
+MAX_NEEDLE_ELEMENTS: int
 
 def packaged_scenes() -> list[tuple[str, str]]: ...
 def resolve_scene(scene_toml: str | None = None) -> ResolvedScene: ...

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from needlers import _core
-from needlers._arrays import FloatArray, float_array, integer, positive, real, vector3
+from needlers._arrays import MAX_SOLVER_ITERATIONS, FloatArray, float_array, integer, positive, real, vector3
 from needlers.errors import InvalidParameterError
 
 #: Accepted deviation of a quaternion's norm from 1 and of ``R^T R`` from the identity (matches the core).
@@ -88,7 +88,8 @@ class Needle:
     """A flexible needle of ``elements`` co-rotational Timoshenko beams, base clamped to the robot.
 
     Geometry and material: length [m], outer and inner radius [m] (``inner_radius_m = 0`` is a solid rod),
-    Young's modulus [Pa], Poisson's ratio in (-1, 0.5), density [kg/m^3]. Damping is
+    Young's modulus [Pa], Poisson's ratio in (-1, 0.5), density [kg/m^3], 1 to 10 000 ``elements``
+    (``needlers._core.MAX_NEEDLE_ELEMENTS``). Damping is
     ``C = rayleigh_mass M + rayleigh_stiffness K``. Invalid values raise
     :class:`~needlers.errors.InvalidParameterError` naming the parameter. Heavy calls release the GIL.
     """
@@ -106,7 +107,7 @@ class Needle:
         rayleigh_mass: float = 0.0,
         rayleigh_stiffness: float = 0.0,
     ) -> None:
-        self._elements = integer("elements", elements, minimum=1)
+        self._elements = integer("elements", elements, minimum=1, maximum=_core.MAX_NEEDLE_ELEMENTS)
         # Ranges (length > 0, inner < outer radius, -1 < poisson < 0.5, ...) are checked by the core,
         # whose messages name the parameter, the value and the valid range.
         self._core = _core.Needle(
@@ -135,7 +136,12 @@ class Needle:
         """Prescribe the base pose: position (3,) [m] and rotation (quaternion (4,) wxyz or matrix (3, 3)).
 
         The other nodes keep their state; the new pose acts at the next :meth:`step` or static solve.
+        The rotation is required: ``None`` is refused (pass ``(1, 0, 0, 0)`` for the identity).
         """
+        if rotation is None:
+            raise InvalidParameterError(
+                "`rotation` must be a unit quaternion (w, x, y, z) or a rotation matrix, got None"
+            )
         self._core.set_base_pose(vector3("position_m", position_m), rotation_wxyz("rotation", rotation))
 
     def solve_static(
@@ -161,7 +167,9 @@ class Needle:
         )
         self._core.reset_to_base()
         positions, iterations, load_steps, residual = self._core.solve_static_tip(
-            force, max_iter=integer("max_iter", max_iter, minimum=1), tol=positive("tol", tol)
+            force,
+            max_iter=integer("max_iter", max_iter, minimum=1, maximum=MAX_SOLVER_ITERATIONS),
+            tol=positive("tol", tol),
         )
         self._last_static = StaticStats(iterations, load_steps, residual)
         return positions

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from needlers import _core
-from needlers._arrays import FloatArray, vector3
-from needlers.errors import ConfigError
+from needlers._arrays import FloatArray, shown, vector3
+from needlers.errors import ConfigError, InvalidParameterError
 from needlers.scenes import BUILTIN_SCENES, ResolvedScene, builtin_scene_text
 
 __all__ = ["Command", "Simulator", "StageTimings", "StepReport", "read_scene_file"]
@@ -67,6 +67,10 @@ class Simulator:
     """
 
     def __init__(self, scene_toml: str | None = None) -> None:
+        if scene_toml is not None and not isinstance(scene_toml, str):
+            raise InvalidParameterError(
+                f"`scene_toml` must be TOML text (str) or None, got {shown(scene_toml)}"
+            )
         self._core = _core.Simulator(scene_toml)
 
     @property

@@ -10,9 +10,22 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from needlers import _core
-from needlers._arrays import FloatArray, IntArray, float_array, index_array, positive, real
+from needlers._arrays import (
+    MAX_SOLVER_ITERATIONS,
+    FloatArray,
+    IntArray,
+    flag,
+    float_array,
+    index_array,
+    integer,
+    positive,
+    real,
+    shown,
+)
+from needlers.errors import DivergenceError, InvalidParameterError
 
 
 @dataclass(frozen=True)
@@ -38,15 +51,20 @@ def box_mesh(
     """A structured box mesh: x, y in [-size/2, size/2], z in [0, size_z], six tetrahedra per cell.
 
     ``size_m`` is the box size [m]; ``cells`` the number of cells along x, y and z (each >= 1; at most
-    200 000 nodes in all).
+    200 000 nodes in all, ``needlers._core.MAX_BOX_NODES``).
     """
     size = float_array("size_m", size_m, (3,))
-    counts = index_array("cells", np.asarray(cells), (3,))
-    nodes, tets = _core.box_mesh(
-        (float(size[0]), float(size[1]), float(size[2])),
-        (int(counts[0]), int(counts[1]), int(counts[2])),
-    )
+    counts = _cell_counts(cells)
+    nodes, tets = _core.box_mesh((float(size[0]), float(size[1]), float(size[2])), counts)
     return Mesh(nodes=nodes, tets=tets)
+
+
+def _cell_counts(cells: Any) -> tuple[int, int, int]:
+    """Three integer cell counts; one above the node limit is refused here, before it reaches the core."""
+    if not isinstance(cells, (tuple, list, np.ndarray)) or len(cells) != 3:
+        raise InvalidParameterError(f"`cells` must be 3 integers >= 1 (x, y, z), got {shown(cells)}")
+    nx, ny, nz = (integer("cells", c, minimum=1, maximum=_core.MAX_BOX_NODES) for c in cells)
+    return (nx, ny, nz)
 
 
 def graded_box_mesh(
@@ -102,9 +120,9 @@ class Tissue:
         self._core = _core.Tissue(
             self._nodes,
             index_array("tets", tets, (None, 4)),
-            young_pa=float(young_pa),
-            poisson=float(poisson),
-            density_kg_m3=float(density_kg_m3),
+            young_pa=real("young_pa", young_pa),
+            poisson=real("poisson", poisson),
+            density_kg_m3=real("density_kg_m3", density_kg_m3),
             fixed=index_array("fixed", fixed, (None,)),
             rayleigh_mass=positive("rayleigh_mass", rayleigh_mass, allow_zero=True),
             rayleigh_stiffness=positive("rayleigh_stiffness", rayleigh_stiffness, allow_zero=True),
@@ -134,31 +152,34 @@ class Tissue:
 
         ``corotational=True`` solves the co-rotational equilibrium by Newton iterations (relative
         increment ``tol``); otherwise the linear one. Optional Dirichlet data: ``prescribed_nodes`` (K,),
-        ``prescribed_displacements_m`` (K, 3) [m] and ``prescribed_axes`` (K, 3) bool (default: all).
+        ``prescribed_displacements_m`` (K, 3) [m] and ``prescribed_axes`` (K, 3) bool (default: all); each
+        node at most once. ``max_iter`` is at most 10 000 (``needlers._arrays.MAX_SOLVER_ITERATIONS``).
+        A solution that is not finite (loads far beyond the linear range) raises
+        :class:`~needlers.errors.DivergenceError`.
         """
         forces = self._nodal("forces_n", forces_n)
         nodes = values = axes = None
         if prescribed_nodes is not None or prescribed_displacements_m is not None:
             nodes = index_array("prescribed_nodes", prescribed_nodes, (None,))
+            repeated = np.unique(nodes, return_counts=True)
+            if np.any(repeated[1] > 1):
+                twice = repeated[0][repeated[1] > 1].tolist()
+                raise InvalidParameterError(
+                    f"`prescribed_nodes` must list each node once, got {twice} more than once"
+                )
             values = float_array("prescribed_displacements_m", prescribed_displacements_m, (len(nodes), 3))
             if prescribed_axes is not None:
-                axes = np.ascontiguousarray(np.asarray(prescribed_axes, dtype=np.bool_))
-                if axes.shape != (len(nodes), 3):
-                    from needlers.errors import InvalidParameterError
-
-                    raise InvalidParameterError(
-                        f"`prescribed_axes` must have shape ({len(nodes)}, 3), got {axes.shape}"
-                    )
+                axes = _axes_mask(prescribed_axes, len(nodes))
         displacements, _iterations = self._core.solve_static(
             forces,
-            corotational=corotational,
+            corotational=flag("corotational", corotational),
             prescribed_nodes=nodes,
             prescribed_displacements_m=values,
             prescribed_axes=axes,
             tol=positive("tol", tol),
-            max_iter=int(max_iter),
+            max_iter=integer("max_iter", max_iter, minimum=1, maximum=MAX_SOLVER_ITERATIONS),
         )
-        return displacements
+        return _finite_result("the static displacements", displacements)
 
     def step(self, dt_s: float, forces_n: Any = None) -> None:
         """Advance one backward-Euler step of ``dt_s`` [s] under external nodal forces (N, 3) [N]."""
@@ -169,8 +190,10 @@ class Tissue:
         self._core.quasi_static_step(self._nodal("forces_n", forces_n))
 
     def internal_forces(self, corotational: bool = True) -> FloatArray:
-        """Internal elastic forces (N, 3) [N] at the current positions."""
-        return self._core.internal_forces(corotational)
+        """Internal elastic forces (N, 3) [N] at the current positions (``DivergenceError`` if they
+        overflow)."""
+        forces = self._core.internal_forces(flag("corotational", corotational))
+        return _finite_result("the internal forces at the current positions", forces)
 
     @property
     def positions(self) -> FloatArray:
@@ -199,3 +222,25 @@ class Tissue:
     def masses(self) -> FloatArray:
         """Lumped nodal masses (N,) [kg]."""
         return np.asarray(self._core.masses, dtype=np.float64)
+
+
+def _axes_mask(value: Any, rows: int) -> npt.NDArray[np.bool_]:
+    """``prescribed_axes`` as a (rows, 3) bool array; numbers (0/1, NaN) are refused, not truth-tested."""
+    axes = np.asarray(value)
+    if axes.dtype != np.bool_:
+        raise InvalidParameterError(
+            f"`prescribed_axes` must hold bools, got dtype {axes.dtype}: {shown(value)}"
+        )
+    if axes.shape != (rows, 3):
+        raise InvalidParameterError(f"`prescribed_axes` must have shape ({rows}, 3), got {axes.shape}")
+    return np.ascontiguousarray(axes)
+
+
+def _finite_result(what: str, values: FloatArray) -> FloatArray:
+    if not np.all(np.isfinite(values)):
+        row = int(np.argwhere(~np.isfinite(values))[0][0])
+        raise DivergenceError(
+            f"{what} are not finite (node {row}: {values[row].tolist()}); the loads or positions are "
+            "far beyond what the model can represent"
+        )
+    return values

@@ -17,6 +17,18 @@ mod _core {
     #[pymodule_export]
     const VERSION: &str = env!("CARGO_PKG_VERSION");
 
+    /// Largest number of nodes of a box mesh (uniform or graded).
+    #[pymodule_export]
+    const MAX_BOX_NODES: usize = needlers_core::mesh::MAX_BOX_NODES;
+
+    /// Most trajectories of one grid of trajectories.
+    #[pymodule_export]
+    const MAX_GRID_TRAJECTORIES: usize = needlers_core::scene::MAX_GRID_TRAJECTORIES;
+
+    /// Largest number of beam elements of a needle.
+    #[pymodule_export]
+    const MAX_NEEDLE_ELEMENTS: usize = needlers_core::needle::MAX_NEEDLE_ELEMENTS;
+
     #[pymodule_export]
     use super::elm::PyElmPolicy;
 

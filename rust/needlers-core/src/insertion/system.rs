@@ -275,8 +275,10 @@ impl Insertion {
     /// inserting. Only before the first step.
     pub fn align_needle(&mut self, direction: &Vector3<f64>) -> Result<()> {
         if self.step_index != 0 {
-            return Err(crate::error::NeedlersError::Solver(
-                "align_needle is only possible before the first step".into(),
+            return Err(crate::error::NeedlersError::invalid(
+                "align_needle",
+                format!("a call at step {}", self.step_index),
+                "a call before the first step (reset() starts over)",
             ));
         }
         let norm = direction.norm();

@@ -9,6 +9,10 @@ use crate::error::{NeedlersError, Result};
 /// its factorised step matrix, so bigger requests are refused before anything is allocated.
 pub const MAX_BOX_NODES: usize = 200_000;
 
+/// Largest box side (m): ten thousand times the default foam, and small enough that volumes and
+/// stiffnesses of its cells stay far inside the floating-point range.
+pub const MAX_BOX_SIZE_M: f64 = 1e3;
+
 /// Largest accepted aspect ratio (longest / shortest edge) of a cell of a graded grid. The six
 /// Kuhn tetrahedra of a cell with edges `1 x 1 x 8` have radius ratios down to about 0.18 (1 for
 /// the regular tetrahedron, 0.72 for the tetrahedra of a cube); beyond that linear elements lock
@@ -194,11 +198,11 @@ fn cell_index(axis: &[f64], coord: f64) -> Option<usize> {
 
 fn check_size(size_m: [f64; 3]) -> Result<()> {
     for (k, &s) in size_m.iter().enumerate() {
-        if !(s.is_finite() && s > 0.0) {
+        if !(s.is_finite() && s > 0.0 && s <= MAX_BOX_SIZE_M) {
             return Err(NeedlersError::invalid(
                 &format!("size_m[{k}]"),
                 s,
-                "a finite length > 0 (m)",
+                &format!("a length in (0, {MAX_BOX_SIZE_M}] m"),
             ));
         }
     }

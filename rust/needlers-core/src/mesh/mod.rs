@@ -10,7 +10,7 @@ mod locate;
 mod surface;
 mod tet_mesh;
 
-pub use box_grid::{BoxGrid, MAX_BOX_NODES, MAX_CELL_ASPECT_RATIO};
+pub use box_grid::{BoxGrid, MAX_BOX_NODES, MAX_BOX_SIZE_M, MAX_CELL_ASPECT_RATIO};
 pub use box_mesh::{box_mesh, graded_box_mesh};
 pub use grading::{Grading, MAX_GROWTH_RATIO};
 pub use locate::{barycentric, TetLocator};

@@ -25,7 +25,7 @@ pub use dynamics::StepPhase;
 pub use element::{element_kinematics, local_to_node, BeamStiffness, ElementKinematics};
 pub use loads::NodalLoads;
 pub use model::Needle;
-pub use params::{NeedleParams, Section};
+pub use params::{NeedleParams, Section, MAX_NEEDLE_ELEMENTS};
 pub use rotation::{
     check_unit_quaternion, inverse_left_jacobian, inverse_left_jacobian_transpose_derivative,
     quaternion_from_wxyz, rcm_orientation, skew, RCM_MIN_DISTANCE_M, UNIT_NORM_TOLERANCE,

@@ -108,17 +108,21 @@ impl Default for NeedleParams {
     }
 }
 
+/// Largest number of beam elements of a needle: 0.01 mm elements on a 100 mm needle, far finer than
+/// any tissue mesh it meets; larger requests are refused before anything is allocated.
+pub const MAX_NEEDLE_ELEMENTS: usize = 10_000;
+
 impl NeedleParams {
     /// Check every parameter; the error names the first offending one, its value and the range.
     pub fn validate(&self) -> Result<()> {
         check_positive("length_m", self.length_m)?;
         check_positive("young_pa", self.young_pa)?;
         check_positive("density_kg_m3", self.density_kg_m3)?;
-        if self.elements == 0 {
+        if self.elements == 0 || self.elements > MAX_NEEDLE_ELEMENTS {
             return Err(NeedlersError::invalid(
                 "elements",
                 self.elements,
-                "integer >= 1",
+                &format!("an integer in [1, {MAX_NEEDLE_ELEMENTS}]"),
             ));
         }
         check_non_negative("rayleigh_mass", self.rayleigh_mass)?;

@@ -26,3 +26,4 @@ pub use sections::{
     ControllerConfig, FoamFace, GradingConfig, InteractionConfig, NeedleConfig, SimulationConfig,
     TissueConfig, TrajectoryConfig,
 };
+pub use validate::{MAX_CONSTRAINT_ITERATIONS, MAX_GRID_TRAJECTORIES};

@@ -7,6 +7,15 @@ use super::sections::{
 };
 use super::SceneConfig;
 use crate::error::NeedlersError;
+use crate::needle::MAX_NEEDLE_ELEMENTS;
+
+/// Most trajectories of a grid (`trajectory.grid_counts`, `trajectory.curved_grid_counts`, the
+/// count of Python's `training_grid` and `curved_set`): 100 times the default training grid's 105.
+pub const MAX_GRID_TRAJECTORIES: usize = 10_000;
+
+/// Largest `interaction.solver_max_iterations`: 100 times the default, so a constraint solve that
+/// does not settle ends in seconds with an error instead of running for hours.
+pub const MAX_CONSTRAINT_ITERATIONS: usize = 100_000;
 
 type Check = Result<(), ConfigError>;
 
@@ -126,7 +135,13 @@ fn needle(n: &NeedleConfig) -> Check {
     positive("needle.young_pa", n.young_pa)?;
     poisson("needle.poisson", n.poisson)?;
     positive("needle.density_kg_m3", n.density_kg_m3)?;
-    at_least_one("needle.elements", n.elements)?;
+    if !(1..=MAX_NEEDLE_ELEMENTS).contains(&n.elements) {
+        return fail(
+            "needle.elements",
+            n.elements,
+            &format!("an integer in [1, {MAX_NEEDLE_ELEMENTS}]"),
+        );
+    }
     non_negative("needle.rayleigh_mass", n.rayleigh_mass)?;
     non_negative("needle.rayleigh_stiffness", n.rayleigh_stiffness)
 }
@@ -147,7 +162,14 @@ fn interaction(i: &InteractionConfig, needle_length_m: f64) -> Check {
         );
     }
     positive("interaction.solver_tolerance_m", i.solver_tolerance_m)?;
-    at_least_one("interaction.solver_max_iterations", i.solver_max_iterations)
+    if !(1..=MAX_CONSTRAINT_ITERATIONS).contains(&i.solver_max_iterations) {
+        return fail(
+            "interaction.solver_max_iterations",
+            i.solver_max_iterations,
+            &format!("an integer in [1, {MAX_CONSTRAINT_ITERATIONS}]"),
+        );
+    }
+    Ok(())
 }
 
 fn simulation(s: &SimulationConfig) -> Check {
@@ -224,11 +246,21 @@ fn trajectory(t: &TrajectoryConfig, size_m: [f64; 3]) -> Check {
             );
         }
     }
-    for (axis, &c) in t.grid_counts.iter().enumerate() {
-        at_least_one(&format!("trajectory.grid_counts[{axis}]"), c)?;
-    }
-    for (axis, &c) in t.curved_grid_counts.iter().enumerate() {
-        at_least_one(&format!("trajectory.curved_grid_counts[{axis}]"), c)?;
+    for (name, counts) in [
+        ("trajectory.grid_counts", t.grid_counts),
+        ("trajectory.curved_grid_counts", t.curved_grid_counts),
+    ] {
+        for (axis, &c) in counts.iter().enumerate() {
+            at_least_one(&format!("{name}[{axis}]"), c)?;
+        }
+        let total = counts[0].checked_mul(counts[1]);
+        if total.is_none_or(|n| n > MAX_GRID_TRAJECTORIES) {
+            return fail(
+                name,
+                format!("{counts:?}"),
+                &format!("at most {MAX_GRID_TRAJECTORIES} trajectories in all"),
+            );
+        }
     }
     Ok(())
 }
