@@ -144,7 +144,7 @@ def test_json_round_trip(trajectory: Trajectory) -> None:
         (lambda: straight((0.0, 0.0, 0.15)), r"`end_m` must lie inside the foam.*0\.15"),
         (lambda: straight((0.0, 0.0, -0.01)), r"`end_m`.*-0\.01"),
         (lambda: straight((0.0, math.nan, 0.1)), r"`end_m` must be finite.*nan"),
-        (lambda: straight((0.0, 0.1)), r"`end_m` must be 3 real numbers"),
+        (lambda: straight((0.0, 0.1)), r"`end_m` must have shape \(3,\), got \(2,\)"),
         (lambda: straight((0.0, 0.0, 0.1), start_m=(0.0, 0.0, math.inf)), r"`start_m` must be finite"),
         (lambda: curved((0.0, 0.0, 0.1), amplitude_m=math.nan), r"`amplitude_m` must be finite.*nan"),
         (lambda: curved((0.04, 0.0, 0.1), amplitude_m=0.03), r"`amplitude_m` = 0\.03.*outside the foam"),
@@ -154,7 +154,10 @@ def test_json_round_trip(trajectory: Trajectory) -> None:
         (lambda: straight((0.0, 0.0, 0.1)).target_at(1.0, -0.01), r"`speed_m_s` must be > 0, got -0\.01"),
         (lambda: straight((0.0, 0.0, 0.1)).target_at(1.0, math.nan), r"`speed_m_s` must be finite, got nan"),
         (lambda: straight((0.0, 0.0, 0.1)).target_at(-1.0, 0.01), r"`time_s` must be >= 0, got -1\.0"),
-        (lambda: training_grid(counts=(0, 7)), r"`counts` must be two integers >= 1, got \(0, 7\)"),
+        (
+            lambda: training_grid(counts=(0, 7)),
+            r"`counts` must be two integers >= 1 with a product of at most 10000, got \(0, 7\)",
+        ),
         (lambda: training_grid(depth_m=0.0), r"`depth_m` must be > 0, got 0\.0"),
         (lambda: training_grid(depth_m=0.2), r"`end_m` must lie inside the foam"),
         (lambda: Trajectory.from_dict({"kind": "straight", "end_m": [0, 0, 0.1]}), r"lacks keys.*start_m"),
@@ -184,7 +187,7 @@ def test_exploration_curves_are_seeded_random_curves_around_the_training_lines()
     assert (amplitudes > 0).any() and (amplitudes < 0).any()
     assert {c.axis for c in curves} == {"x", "y"} and {c.kind for c in curves} == {"curved"}
     assert exploration_curves(0, seed=7, around=[]) == []
-    with pytest.raises(InvalidParameterError, match="`count` must be an integer >= 0, got -1"):
+    with pytest.raises(InvalidParameterError, match="`count` must be an integer >= 0 and <= 10000, got -1"):
         exploration_curves(-1, seed=7, around=grid)
     with pytest.raises(InvalidParameterError, match="need the straight trajectories"):
         exploration_curves(2, seed=7, around=[])

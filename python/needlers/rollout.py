@@ -28,6 +28,7 @@ from typing import Any, Literal
 import numpy as np
 import polars as pl
 
+from needlers._arrays import flag, integer, positive, shown
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError
@@ -73,13 +74,21 @@ def run_insertion(
     Simulation failures raise :class:`~needlers.errors.SolverError` or
     :class:`~needlers.errors.DivergenceError` naming the step. ``teacher_labels`` (ELM controller only):
     the rows' ``command_*``, ``command_status`` and ``command_time_s`` are the inverse controller's at the
-    visited state instead of the executed ELM command.
+    visited state instead of the executed ELM command. ``noise_m`` must be a real number >= 0 and ``seed``
+    an integer >= 0; an insertion of more than :data:`needlers.targets.MAX_INSERTION_STEPS` steps is refused
+    before it starts (:func:`needlers.targets.steps_for`).
     """
-    if not (np.isfinite(noise_m) and noise_m >= 0.0):
-        raise InvalidParameterError(f"`noise_m` must be a finite value >= 0 (m), got {noise_m!r}")
-    if controller != "inverse" and not isinstance(controller, ElmController):
-        raise InvalidParameterError(f"`controller` must be 'inverse' or an ElmController, got {controller!r}")
-    if teacher_labels and controller == "inverse":
+    if not isinstance(trajectory, Trajectory):
+        raise InvalidParameterError(f"`trajectory` must be a Trajectory, got {shown(trajectory)}")
+    noise_m = positive("noise_m", noise_m, allow_zero=True)
+    seed = integer("seed", seed, minimum=0)
+    if not (
+        controller == "inverse" if isinstance(controller, str) else isinstance(controller, ElmController)
+    ):
+        raise InvalidParameterError(
+            f"`controller` must be 'inverse' or an ElmController, got {shown(controller)}"
+        )
+    if flag("teacher_labels", teacher_labels) and controller == "inverse":
         raise InvalidParameterError(
             "`teacher_labels` labels an ELM rollout; the inverse controller is the teacher"
         )

@@ -24,13 +24,26 @@ from needlers.scenes import ResolvedScene
 from needlers.simulation import Simulator
 from needlers.trajectories import Trajectory
 
-__all__ = ["StepTargets", "step_targets", "steps_for"]
+__all__ = ["MAX_INSERTION_STEPS", "StepTargets", "step_targets", "steps_for"]
+
+#: Most control steps of one insertion: 100 times the default scene's 110 mm at 0.116 mm per step, so a
+#: scene with a tiny time step or speed is refused instead of running for days.
+MAX_INSERTION_STEPS = 100_000
 
 
 def steps_for(trajectory: Trajectory, sim: Simulator | ResolvedScene) -> int:
     """Control steps of an insertion in the scene of ``sim`` (a simulator or a resolved scene): until
-    the target reaches the trajectory's end."""
-    return int(np.ceil(trajectory.length_m / (sim.insertion_speed_m_s * sim.dt_s) - 1e-9))
+    the target reaches the trajectory's end; at most :data:`MAX_INSERTION_STEPS` (more raise
+    :class:`~needlers.errors.InvalidParameterError`)."""
+    speed, dt = sim.insertion_speed_m_s, sim.dt_s
+    steps = np.ceil(trajectory.length_m / (speed * dt) - 1e-9)
+    if not steps <= MAX_INSERTION_STEPS:
+        raise InvalidParameterError(
+            f"the insertion along `trajectory` ({trajectory.length_m:.6g} m) at "
+            f"controller.insertion_speed_m_s = {speed!r} with simulation.dt_s = {dt!r} takes {steps:.3g} "
+            f"steps; expected at most {MAX_INSERTION_STEPS} (raise the speed or the time step)"
+        )
+    return int(steps)
 
 
 def step_targets(trajectory: Trajectory, sim: Simulator, k: int) -> tuple[FloatArray, FloatArray]:

@@ -26,6 +26,8 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from needlers import _core
+from needlers._arrays import integer, real, shown, vector3
 from needlers.errors import InvalidParameterError
 from needlers.scenes import resolve_scene
 from needlers.splines import NaturalCubicSpline
@@ -50,34 +52,15 @@ _SEGMENT_SAMPLES = 256
 _MIN_LENGTH_M = 1e-9
 _AXES: dict[str, int] = {"x": 0, "y": 1}
 _DICT_KEYS = {"trajectory_id", "kind", "start_m", "end_m", "amplitude_m", "axis", "points_m"}
-
-
-def _vector(name: str, value: Any) -> Vector3:
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be 3 real numbers [m], got {value!r}") from None
-    if array.shape != (3,):
-        raise InvalidParameterError(f"`{name}` must be 3 real numbers [m], got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise InvalidParameterError(f"`{name}` must be finite, got {tuple(float(v) for v in array)}")
-    return (float(array[0]), float(array[1]), float(array[2]))
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise InvalidParameterError(f"`{name}` must be finite, got {value!r}")
-    return number
+#: Most trajectories one grid (``counts``) or one call of :func:`exploration_curves` may make: 100 times
+#: the 105 of the default training grid (the scene's ``trajectory.grid_counts`` has the same limit).
+MAX_TRAJECTORIES: int = _core.MAX_GRID_TRAJECTORIES
 
 
 def _positive(name: str, value: Any) -> float:
-    number = _finite(name, value)
+    number = real(name, value)
     if number <= 0.0:
-        raise InvalidParameterError(f"`{name}` must be > 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be > 0, got {shown(value)}")
     return number
 
 
@@ -85,7 +68,7 @@ def _foam(foam_size_m: Sequence[float] | None) -> Vector3:
     """The foam block's extent (x, y, z) [m]: ``foam_size_m`` checked, or the default scene's."""
     if foam_size_m is None:
         return DEFAULT_FOAM_SIZE_M
-    size = _vector("foam_size_m", foam_size_m)
+    size = vector3("foam_size_m", foam_size_m)
     if min(size) <= 0.0:
         raise InvalidParameterError(f"`foam_size_m` must be three extents > 0 [m], got {size}")
     return size
@@ -105,9 +88,7 @@ def _check_inside(name: str, point: Sequence[float], foam: Vector3, *, allow_top
 
 
 def _trajectory_id(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < 0:
-        raise InvalidParameterError(f"`trajectory_id` must be an integer >= 0, got {value!r}")
-    return int(value)
+    return integer("trajectory_id", value, minimum=0)
 
 
 @dataclass(frozen=True)
@@ -133,8 +114,8 @@ class Trajectory:
     foam_size_m: InitVar[Sequence[float] | None] = None
 
     def __post_init__(self, foam_size_m: Sequence[float] | None) -> None:
-        start = _vector("start_m", self.start_m)
-        end = _vector("end_m", self.end_m)
+        start = vector3("start_m", self.start_m)
+        end = vector3("end_m", self.end_m)
         object.__setattr__(self, "start_m", start)
         object.__setattr__(self, "end_m", end)
         object.__setattr__(self, "trajectory_id", _trajectory_id(self.trajectory_id))
@@ -162,7 +143,7 @@ class Trajectory:
         elif self.kind == "curved":
             if self.axis not in _AXES:
                 raise InvalidParameterError(f"`axis` must be 'x' or 'y', got {self.axis!r}")
-            object.__setattr__(self, "amplitude_m", _finite("amplitude_m", self.amplitude_m))
+            object.__setattr__(self, "amplitude_m", real("amplitude_m", self.amplitude_m))
             lateral = np.abs(self._line_points(np.linspace(0.0, chord, 257))[:, :2])
             half_x, half_y = 0.5 * foam[0], 0.5 * foam[1]
             if np.max(lateral[:, 0]) > half_x or np.max(lateral[:, 1]) > half_y:
@@ -301,13 +282,13 @@ class Trajectory:
 
     def point(self, s_m: float) -> FloatArray:
         """The point (3,) [m] at arc length ``s_m``, clamped to ``[0, length_m]``."""
-        point: FloatArray = self.points(_finite("s_m", s_m))[0]
+        point: FloatArray = self.points(real("s_m", s_m))[0]
         return point
 
     def point_beyond(self, s_m: float) -> FloatArray:
         """The point (3,) [m] at arc length ``s_m``; past the end, straight on along the final tangent
         (the look-ahead target of the inverse controller near the end of an insertion)."""
-        s = _finite("s_m", s_m)
+        s = real("s_m", s_m)
         length = self.length_m
         if s <= length:
             return self.point(s)
@@ -319,7 +300,7 @@ class Trajectory:
 
     def target_at(self, time_s: float, speed_m_s: float) -> FloatArray:
         """Target (3,) [m] at ``time_s`` >= 0 when advancing at ``speed_m_s`` > 0; stays at the end."""
-        time = _finite("time_s", time_s)
+        time = real("time_s", time_s)
         if time < 0.0:
             raise InvalidParameterError(f"`time_s` must be >= 0, got {time_s!r}")
         speed = _positive("speed_m_s", speed_m_s)
@@ -379,8 +360,8 @@ def straight(
     """A straight trajectory from ``start_m`` (default: the entry point) to ``end_m`` [m], inside the foam
     ``foam_size_m`` (default: the default scene's)."""
     return Trajectory(
-        start_m=_vector("start_m", start_m),
-        end_m=_vector("end_m", end_m),
+        start_m=vector3("start_m", start_m),
+        end_m=vector3("end_m", end_m),
         trajectory_id=trajectory_id,
         foam_size_m=foam_size_m,
     )
@@ -397,8 +378,8 @@ def curved(
     """The straight trajectory to ``end_m`` plus ``amplitude_m * sin(pi u / S)`` along ``axis``, inside the
     foam ``foam_size_m`` (default: the default scene's)."""
     return Trajectory(
-        start_m=_vector("start_m", start_m),
-        end_m=_vector("end_m", end_m),
+        start_m=vector3("start_m", start_m),
+        end_m=vector3("end_m", end_m),
         kind="curved",
         trajectory_id=trajectory_id,
         amplitude_m=amplitude_m,
@@ -407,23 +388,29 @@ def curved(
     )
 
 
+def _is_pair(value: Any) -> bool:
+    """A tuple, list or array of two items (bytes, strings and mappings of length 2 are no pair)."""
+    return isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2
+
+
 def _counts(name: str, value: Any) -> tuple[int, int]:
-    try:
-        nx, ny = value
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be two integers >= 1, got {value!r}") from None
+    expected = f"two integers >= 1 with a product of at most {MAX_TRAJECTORIES}"
+    if not _is_pair(value):
+        raise InvalidParameterError(f"`{name}` must be {expected}, got {shown(value)}")
+    nx, ny = value
     for count in (nx, ny):
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-            raise InvalidParameterError(f"`{name}` must be two integers >= 1, got {value!r}")
+            raise InvalidParameterError(f"`{name}` must be {expected}, got {shown(value)}")
+    if int(nx) * int(ny) > MAX_TRAJECTORIES:
+        raise InvalidParameterError(f"`{name}` must be {expected}, got {shown(value)}")
     return int(nx), int(ny)
 
 
 def _range(name: str, value: Any) -> tuple[float, float]:
-    try:
-        low, high = value
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be (min, max) [m], got {value!r}") from None
-    low, high = _finite(name, low), _finite(name, high)
+    if not _is_pair(value):
+        raise InvalidParameterError(f"`{name}` must be (min, max) [m], got {shown(value)}")
+    low, high = value
+    low, high = real(name, low), real(name, high)
     if low > high:
         raise InvalidParameterError(f"`{name}` must have min <= max, got {value!r}")
     return low, high
@@ -522,8 +509,8 @@ def exploration_curves(
     sign. They differ from the evaluation curves (a fixed grid of endpoints, one sign, one amplitude) by
     construction. Ids run from :data:`EXPLORATION_ID_BASE`; ``seed`` fixes the set.
     """
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
-        raise InvalidParameterError(f"`count` must be an integer >= 0, got {count!r}")
+    count = integer("count", count, minimum=0, maximum=MAX_TRAJECTORIES)
+    seed = integer("seed", seed, minimum=0)
     if count and not around:
         raise InvalidParameterError("exploration curves need the straight trajectories they surround")
     curves: list[Trajectory] = []
@@ -554,6 +541,7 @@ def exploration_curves(
 
 __all__ = [
     "EXPLORATION_ID_BASE",
+    "MAX_TRAJECTORIES",
     "Trajectory",
     "curved",
     "curved_set",
