@@ -7,11 +7,10 @@ started with the ``spawn`` method (safe with the native core's threads); ``worke
 
 from __future__ import annotations
 
-import math
 import os
 import re
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -29,9 +28,11 @@ from rich.progress import (
 )
 
 from needlers import __version__
+from needlers._arrays import flag, integer, positive, shown
 from needlers._pool import as_finished
 from needlers.dataset.lock import LOCK_NAME, writer_lock
 from needlers.dataset.manifest import (
+    CONTROLLER,
     MANIFEST_NAME,
     Configuration,
     configuration_differences,
@@ -55,7 +56,6 @@ from needlers.scenes import resolve_scene
 from needlers.trajectories import Trajectory, training_grid
 
 DATASETS_DIR = Path("datasets")
-CONTROLLER = "inverse"
 
 
 class Runner(Protocol):
@@ -250,16 +250,19 @@ def _progress(enabled: bool, console: Console) -> Progress:
     )
 
 
-def _check_settings(noise_m: float, seed: int, workers: int) -> None:
-    if not isinstance(noise_m, (int, float)) or not math.isfinite(noise_m) or noise_m < 0.0:
-        raise InvalidParameterError(f"`noise_m` must be finite and >= 0, got {noise_m!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidParameterError(f"`seed` must be an integer >= 0, got {seed!r}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+def _check_settings(noise_m: float, seed: int, workers: int, overwrite: bool, progress: bool) -> None:
+    positive("noise_m", noise_m, allow_zero=True)
+    integer("seed", seed, minimum=0)
+    integer("workers", workers, minimum=1)
+    flag("overwrite", overwrite)
+    flag("progress", progress)
 
 
 def _check_trajectories(trajectories: Iterable[Trajectory]) -> list[Trajectory]:
+    if isinstance(trajectories, (str, bytes, Mapping)) or not isinstance(trajectories, Iterable):
+        raise InvalidParameterError(
+            f"`trajectories` must be a sequence of Trajectory objects, got {shown(trajectories)}"
+        )
     chosen = list(trajectories)
     if not chosen:
         raise InvalidParameterError("`trajectories` must hold at least one trajectory, got none")
@@ -310,7 +313,7 @@ def generate(
     ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``.
     """
     started = time.perf_counter()
-    _check_settings(noise_m, seed, workers)
+    _check_settings(noise_m, seed, workers, overwrite, progress)
     folder = dataset_folder(name_or_folder)
     scene_text = resolve_scene_toml(scene_toml)
     chosen = _check_trajectories(default_trajectories(scene_text) if trajectories is None else trajectories)

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any
 
 import polars as pl
 
-from needlers.dataset.manifest import configuration_problems, load_manifest, shard_records
+from needlers.dataset.manifest import (
+    configuration_problems,
+    dataset_root,
+    failure_records,
+    load_manifest,
+    shard_records,
+)
 from needlers.dataset.read import read_dataset
 from needlers.dataset.schema import COLUMNS, SCHEMA_VERSION, schema_problems
 from needlers.dataset.shards import shard_files, shard_problem, temp_files
@@ -69,14 +74,16 @@ def validate(folder: str | os.PathLike[str]) -> list[str]:
     An empty list means every trajectory of the configuration has an intact shard with the documented
     schema. Failed or unfinished trajectories are reported too, since the dataset is then incomplete.
     """
-    root = Path(folder)
+    root = dataset_root(folder)
     try:
         manifest = load_manifest(root)
         records = shard_records(manifest)
+        failed = failure_records(manifest)
     except DatasetError as error:
         return [str(error)]
     problems = configuration_problems(manifest)
-    if manifest["schema_version"] != SCHEMA_VERSION:
+    version = manifest["schema_version"]
+    if not (isinstance(version, int) and not isinstance(version, bool) and version == SCHEMA_VERSION):
         problems.append(f"schema version {manifest['schema_version']}, this package reads {SCHEMA_VERSION}")
     for record in records:
         problem = shard_problem(root, record)
@@ -90,7 +97,6 @@ def validate(folder: str | os.PathLike[str]) -> list[str]:
         f"{p.name}: shard not listed in the manifest" for p in shard_files(root) if p.name not in listed
     )
     problems.extend(f"{p.name}: leftover temporary file of an interrupted write" for p in temp_files(root))
-    failed = {int(f["trajectory_id"]): str(f["error"]) for f in manifest["failures"]}
     problems.extend(f"trajectory {i} failed: {error}" for i, error in sorted(failed.items()))
     done = {r.trajectory_id for r in records}
     configured = manifest["configuration"] if isinstance(manifest["configuration"], dict) else {}

@@ -11,17 +11,30 @@ manifest that lists exactly the shards that were completed and verified.
 from __future__ import annotations
 
 import json
+import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from needlers._arrays import shown
 from needlers.dataset.schema import SCHEMA_VERSION, columns_json
 from needlers.dataset.shards import ShardRecord, shard_name
-from needlers.errors import DatasetError
+from needlers.errors import DatasetError, InvalidParameterError, NeedlersError
+from needlers.trajectories import Trajectory
 
 MANIFEST_NAME = "_manifest.json"
 FORMAT_NAME = "needlers-dataset"
+# The controller whose commands label the rows (the only one datasets are generated with).
+CONTROLLER = "inverse"
+
+
+def dataset_root(folder: Any) -> Path:
+    """``folder`` as a ``Path``; anything but a ``str`` or an ``os.PathLike`` is refused, naming it."""
+    if not isinstance(folder, (str, os.PathLike)):
+        raise InvalidParameterError(f"`folder` must be a path to a dataset folder, got {shown(folder)}")
+    return Path(folder)
 
 
 @dataclass(frozen=True)
@@ -73,7 +86,7 @@ def write_manifest(folder: Path, manifest: dict[str, Any]) -> None:
 
 def load_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
     """The manifest of a dataset folder as a dict; ``DatasetError`` if it is missing or unreadable."""
-    path = Path(folder) / MANIFEST_NAME
+    path = dataset_root(folder) / MANIFEST_NAME
     if not path.is_file():
         raise DatasetError(f"no {MANIFEST_NAME} in {str(Path(folder))!r}: not a needlers dataset folder")
     try:
@@ -126,21 +139,86 @@ def shard_records(manifest: dict[str, Any]) -> list[ShardRecord]:
     return sorted(records, key=lambda r: r.trajectory_id)
 
 
+def failure_records(manifest: dict[str, Any]) -> dict[int, str]:
+    """The manifest's failed trajectories, ``{trajectory_id: error}``; ``DatasetError`` names a malformed
+    entry."""
+    entries = manifest["failures"]
+    if not isinstance(entries, list):
+        raise DatasetError(f"the manifest's failures must be a list, got {shown(entries)}")
+    failures: dict[int, str] = {}
+    for index, entry in enumerate(entries):
+        if not (
+            isinstance(entry, dict)
+            and _is_count(entry.get("trajectory_id"))
+            and isinstance(entry.get("error"), str)
+        ):
+            raise DatasetError(
+                f"malformed failure entry {index} in the manifest: expected "
+                f'{{"trajectory_id": integer >= 0, "error": text}}, got {shown(entry)}'
+            )
+        failures[entry["trajectory_id"]] = entry["error"]
+    return failures
+
+
+def _is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _is_text(value: Any) -> bool:
+    return isinstance(value, str) and bool(value)
+
+
+def _is_length(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and 0.0 <= value < math.inf
+
+
+def _is_controller(value: Any) -> bool:
+    return isinstance(value, str) and value == CONTROLLER
+
+
+def _setting_problems(stored: dict[str, Any]) -> list[str]:
+    """Values of the configuration's settings that generation could not have written."""
+    checks: dict[str, tuple[Callable[[Any], bool], str]] = {
+        "scene_toml": (_is_text, "scene TOML text"),
+        "seed": (_is_count, "an integer >= 0"),
+        "noise_m": (_is_length, "a finite number >= 0"),
+        "controller": (_is_controller, repr(CONTROLLER)),
+    }
+    return [
+        f"configuration.{key} must be {expected}, got {shown(stored[key])}"
+        for key, (valid, expected) in checks.items()
+        if key in stored and not valid(stored[key])
+    ]
+
+
+def _trajectory_problems(trajectories: Any) -> list[str]:
+    if not (isinstance(trajectories, list) and trajectories):
+        return ["configuration lists no trajectories"]
+    problems: list[str] = []
+    ids: list[int] = []
+    for index, entry in enumerate(trajectories):
+        try:
+            ids.append(Trajectory.from_dict(entry).trajectory_id)
+        except NeedlersError as error:
+            problems.append(f"configuration.trajectories[{index}] is not a trajectory: {error}")
+    if len(set(ids)) != len(ids):
+        problems.append("configuration lists a trajectory id twice")
+    return problems
+
+
 def configuration_problems(manifest: dict[str, Any]) -> list[str]:
-    """What is missing or malformed in the manifest's configuration (empty when it is complete)."""
+    """What is missing or malformed in the manifest's configuration (empty when it is complete).
+
+    The settings' types and the trajectories are checked; the scene text is not parsed here (training
+    and data aggregation read it, and refuse it then if it is no scene).
+    """
     stored = manifest.get("configuration")
     if not isinstance(stored, dict):
-        return [f"configuration must be a table, got {type(stored).__name__}"]
+        return [f"configuration must be a table, got {shown(stored)}"]
     problems = [f"configuration lacks {key!r}" for key in _CONFIGURATION_KEYS if key not in stored]
-    trajectories = stored.get("trajectories")
-    if "trajectories" in stored and not (isinstance(trajectories, list) and trajectories):
-        problems.append("configuration lists no trajectories")
-    elif isinstance(trajectories, list):
-        ids = [t.get("trajectory_id") if isinstance(t, dict) else None for t in trajectories]
-        if any(not isinstance(i, int) or isinstance(i, bool) for i in ids):
-            problems.append("configuration has a trajectory without an integer trajectory_id")
-        elif len(set(ids)) != len(ids):
-            problems.append("configuration lists a trajectory id twice")
+    problems += _setting_problems(stored)
+    if "trajectories" in stored:
+        problems += _trajectory_problems(stored["trajectories"])
     return problems
 
 

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import polars as pl
 
-from needlers.dataset.manifest import load_manifest, shard_records
+from needlers.dataset.manifest import dataset_root, load_manifest, shard_records
 from needlers.dataset.schema import empty_frame
 from needlers.dataset.shards import shard_problem
 from needlers.errors import DatasetError
@@ -20,7 +19,7 @@ def read_dataset(folder: str | os.PathLike[str], *, verify: bool = True) -> pl.D
     first; a missing, altered or truncated shard raises ``DatasetError`` naming it (``verify=False`` only
     checks that the files exist). The manifest may list only shard files of the folder itself.
     """
-    root = Path(folder)
+    root = dataset_root(folder)
     records = shard_records(load_manifest(root))
     if verify:
         problems = [p for p in (shard_problem(root, r) for r in records) if p is not None]
