@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -29,12 +30,15 @@ import numpy as np
 import numpy.typing as npt
 
 from needlers import _core
+from needlers._arrays import integer, positive, shown
 from needlers.errors import InvalidParameterError, SolverError
 
 FloatArray = npt.NDArray[np.float64]
 Activation = Literal["sigmoid", "tanh", "relu"]
 
 ACTIVATIONS: tuple[str, ...] = ("sigmoid", "tanh", "relu")
+#: Most hidden neurons of a model: 12 times the largest the recipes try (800).
+MAX_HIDDEN = 10_000
 FORMAT_NAME = "needlers-elm"
 FORMAT_VERSION = 1
 _ARRAY_KEYS = ("input_weights", "biases", "output_weights", "x_mean", "x_std", "y_mean", "y_std")
@@ -105,17 +109,16 @@ def _standardise(data: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def _check_hyper(hidden: Any, activation: Any, ridge: Any, seed: Any) -> tuple[int, str, float, int]:
-    if isinstance(hidden, bool) or not isinstance(hidden, (int, np.integer)) or hidden <= 0:
-        raise InvalidParameterError(f"`hidden` must be an integer > 0 (hidden neurons), got {hidden!r}")
-    if activation not in ACTIVATIONS:
-        raise InvalidParameterError(f"`activation` must be one of {list(ACTIVATIONS)}, got {activation!r}")
-    if isinstance(ridge, bool) or not isinstance(ridge, (int, float, np.integer, np.floating)):
-        raise InvalidParameterError(f"`ridge` must be a finite number >= 0, got {ridge!r}")
-    if not math.isfinite(float(ridge)) or float(ridge) < 0.0:
-        raise InvalidParameterError(f"`ridge` must be a finite number >= 0, got {ridge!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidParameterError(f"`seed` must be an integer >= 0, got {seed!r}")
-    return int(hidden), str(activation), float(ridge), int(seed)
+    if not (isinstance(activation, str) and activation in ACTIVATIONS):
+        raise InvalidParameterError(
+            f"`activation` must be one of {list(ACTIVATIONS)}, got {shown(activation)}"
+        )
+    return (
+        integer("hidden", hidden, minimum=1, maximum=MAX_HIDDEN),
+        activation,
+        positive("ridge", ridge, allow_zero=True),
+        integer("seed", seed, minimum=0),
+    )
 
 
 class ELMRegressor:
@@ -124,7 +127,9 @@ class ELMRegressor:
     ``ridge = 0`` solves plain least squares (the pseudo-inverse solution ``beta = pinv(H) T``);
     ``ridge > 0`` adds Tikhonov regularisation ``alpha = ridge`` (``C = 1 / ridge`` in the ELM papers).
     The same ``seed`` always draws the same hidden layer. ``clip_inputs`` clamps inputs to the training
-    range at inference.
+    range at inference. ``hidden`` is 1 to :data:`MAX_HIDDEN`. A prediction that overflows (an input far
+    outside the training data) raises :class:`~needlers.errors.InvalidParameterError` instead of
+    returning infinities.
     """
 
     def __init__(
@@ -316,6 +321,12 @@ class ELMRegressor:
         z = x @ self._w_f + self._b_f
         h = np.maximum(z, 0.0) if self._relu else np.tanh(z)
         result: FloatArray = h @ self._out + self._offset
+        if not np.all(np.isfinite(result)):
+            row = int(np.argwhere(~np.isfinite(result))[0][0])
+            raise InvalidParameterError(
+                f"`X` row {row} ({x[row].tolist()}) is so far outside the training data that the prediction "
+                "overflows"
+            )
         return result
 
     def predict_one(self, x: npt.ArrayLike) -> FloatArray:
@@ -325,9 +336,12 @@ class ELMRegressor:
         """
         if self._arrays is None:
             self._require_fitted()
-        v = np.asarray(x, dtype=np.float64)
+        v = np.asarray(x)
+        if v.dtype.kind not in "iuf":  # strings and complex numbers are refused, not converted
+            raise InvalidParameterError(f"`x` must hold real numbers, got dtype {v.dtype}: {shown(x)}")
         if v.shape != (self._n_in,):
             raise InvalidParameterError(f"`x` must have shape ({self._n_in},), got {v.shape}")
+        v = v.astype(np.float64, copy=False)
         # The sum of the entries is finite exactly when every entry is (barring overflow near 1e308).
         if not math.isfinite(v.sum()):
             raise InvalidParameterError(f"`x` must be finite, got {v.tolist()}")
@@ -336,6 +350,10 @@ class ELMRegressor:
         z = v @ self._w_f + self._b_f
         h = np.maximum(z, 0.0) if self._relu else np.tanh(z)
         result: FloatArray = h @ self._out + self._offset
+        if not math.isfinite(result.sum()):
+            raise InvalidParameterError(
+                f"`x` = {v.tolist()} is so far outside the training data that the prediction overflows"
+            )
         return result
 
     def check_columns(
@@ -372,8 +390,11 @@ class ELMRegressor:
     # persistence
 
     @staticmethod
-    def paths(path: str | Path) -> tuple[Path, Path]:
-        """The ``(.npz, .json)`` pair for ``path``; a trailing ``.npz`` or ``.json`` is ignored."""
+    def paths(path: str | Path, *, parameter: str = "path") -> tuple[Path, Path]:
+        """The ``(.npz, .json)`` pair for ``path``; a trailing ``.npz`` or ``.json`` is ignored. A ``path``
+        that is no ``str`` or ``os.PathLike`` is refused, naming ``parameter``."""
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidParameterError(f"`{parameter}` must be a str or os.PathLike, got {shown(path)}")
         base = Path(path)
         if base.suffix in (".npz", ".json"):
             base = base.with_suffix("")
@@ -439,7 +460,7 @@ class ELMRegressor:
         """Read a model written by :meth:`save` (no pickle is ever loaded).
 
         Errors name ``path`` as ``parameter`` (a caller passing its own argument names it so)."""
-        npz_path, json_path = cls.paths(path)
+        npz_path, json_path = cls.paths(path, parameter=parameter)
         _check_model_files(Path(path), npz_path, json_path, parameter)
         try:
             metadata = json.loads(json_path.read_text(encoding="utf-8"))
@@ -500,6 +521,12 @@ class ELMRegressor:
                     f"`{parameter}`: array {key!r} in {str(npz_path)!r} must be finite float64 "
                     f"of shape {shape}, "
                     f"got {array.dtype} {array.shape}"
+                )
+        for key in ("x_std", "y_std"):
+            if not np.all(arrays[key] > 0.0):
+                raise InvalidParameterError(
+                    f"`{parameter}`: array {key!r} in {str(npz_path)!r} must hold scales > 0, "
+                    f"got {arrays[key].tolist()}"
                 )
         model.input_columns = _column_names("input_columns", inputs, n_in, "x")
         model.output_columns = _column_names("output_columns", outputs, n_out, "y")
@@ -572,4 +599,4 @@ def _rmse_dict(name: str, value: Mapping[str, float] | None) -> dict[str, float]
     return result
 
 
-__all__ = ["ACTIVATIONS", "Activation", "ELMRegressor", "unit_of"]
+__all__ = ["ACTIVATIONS", "MAX_HIDDEN", "Activation", "ELMRegressor", "unit_of"]

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 import polars as pl
 
+from needlers._arrays import float_array, real, shown
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS
 from needlers.dataset.split import SplitBy, split_rows
 from needlers.elm import Activation, ELMRegressor
@@ -45,10 +45,10 @@ class AxisRmse:
 
 
 def command_rmse(y_true: npt.ArrayLike, y_pred: npt.ArrayLike) -> AxisRmse:
-    """Per-axis and overall RMSE of ``(rows, 3)`` commands in mm."""
-    truth = np.asarray(y_true, dtype=np.float64)
-    pred = np.asarray(y_pred, dtype=np.float64)
-    if truth.ndim != 2 or truth.shape[1] != 3 or truth.shape != pred.shape or truth.shape[0] == 0:
+    """Per-axis and overall RMSE of ``(rows, 3)`` finite commands in mm."""
+    truth = float_array("y_true", y_true, (None, 3))
+    pred = float_array("y_pred", y_pred, (None, 3))
+    if truth.shape != pred.shape or truth.shape[0] == 0:
         raise InvalidParameterError(
             f"`y_true` and `y_pred` must both have shape (rows >= 1, 3), got {truth.shape} and {pred.shape}"
         )
@@ -136,6 +136,10 @@ def _columns(df: Any, names: tuple[str, ...], role: str) -> npt.NDArray[np.float
     missing = [name for name in names if name not in df.columns]
     if missing:
         raise InvalidParameterError(f"dataset lacks the {role} columns {missing}; it has {list(df.columns)}")
+    not_numbers = [name for name in names if not df.schema[name].is_numeric()]
+    if not_numbers:
+        kinds = [str(df.schema[name]) for name in not_numbers]
+        raise InvalidParameterError(f"the {role} columns {not_numbers} must hold numbers, got {kinds}")
     return np.asarray(df.select(list(names)).to_numpy(), dtype=np.float64)
 
 
@@ -214,9 +218,9 @@ def check_split(fraction: float, train_df: pl.DataFrame, test_df: pl.DataFrame, 
 
 def check_fraction(name: str, value: float) -> float:
     """``value`` as a float in (0, 1), or an error naming ``name``."""
-    fraction = float(value)
-    if not math.isfinite(fraction) or not 0.0 < fraction < 1.0:
-        raise InvalidParameterError(f"`{name}` must be in (0, 1), got {value!r}")
+    fraction = real(name, value)
+    if not 0.0 < fraction < 1.0:
+        raise InvalidParameterError(f"`{name}` must be in (0, 1), got {shown(value)}")
     return fraction
 
 
@@ -232,10 +236,11 @@ def train_elm(
     clip_inputs: bool = False,
 ) -> TrainResult:
     """Read a dataset folder, split it (seeded by ``seed``), fit an ELM and measure train/test RMSE."""
-    if split_by not in ("row", "trajectory"):
-        raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {split_by!r}")
+    if not (isinstance(split_by, str) and split_by in ("row", "trajectory")):
+        raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {shown(split_by)}")
     fraction = check_fraction("test_fraction", test_fraction)
-    ELMRegressor(hidden=hidden, activation=activation, ridge=ridge, seed=seed)  # checks before reading
+    # Checks the hyper-parameters before reading the dataset.
+    ELMRegressor(hidden=hidden, activation=activation, ridge=ridge, seed=seed, clip_inputs=clip_inputs)
 
     data = load_training_data(dataset_folder)
     train_df, test_df = split_rows(data.frame, test_fraction=fraction, seed=seed, by=split_by)
