@@ -102,6 +102,7 @@ def test_a_training_grid_has_the_counted_distinct_lines(counts: tuple[int, int],
         st.tuples(st.just(2), NOT_AN_INTEGER),
         st.tuples(HUGE_INTEGERS, HUGE_INTEGERS),
         st.tuples(st.just(1000), st.just(1000)),
+        st.sampled_from([b"\x01\x01", "22", {1: 1, 2: 2}]),  # pairs in disguise
         NOT_A_NUMBER,
     )
 )
@@ -114,7 +115,7 @@ def test_bad_or_oversized_grid_counts_are_refused(bad: Any) -> None:
     st.one_of(
         NOT_A_NUMBER.filter(lambda v: not isinstance(v, list)),
         st.tuples(NON_FINITE, st.just(0.01)),
-        st.sampled_from([(0.01, -0.01), (0.0,), ("-0.01", "0.01"), (True, 0.01)]),
+        st.sampled_from([(0.01, -0.01), (0.0,), ("-0.01", "0.01"), (True, 0.01), b"\x00\x01", {0: 0, 1: 1}]),
     )
 )
 def test_a_bad_grid_range_is_refused(bad: Any) -> None:
