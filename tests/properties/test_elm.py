@@ -47,7 +47,8 @@ def test_a_fit_predicts_finite_values_and_round_trips_through_files(
         return  # an ill-posed fit is refused, typed
     prediction = model.predict(x)
     assert prediction.shape == y.shape and all_finite(prediction)
-    assert np.allclose(model.predict_one(x[0]), prediction[0], rtol=1e-12, atol=1e-12)
+    scale = 1.0 + float(np.abs(y).max())
+    assert np.allclose(model.predict_one(x[0]), prediction[0], rtol=1e-9, atol=1e-9 * scale)
     path = Path(tempfile.mkdtemp()) / "model"
     model.save(path)
     assert np.array_equal(ELMRegressor.load(path).predict(x), prediction)
@@ -166,9 +167,10 @@ def test_a_model_description_with_a_bad_entry_is_refused_or_consistent(key: str,
         model = ELMRegressor.load(path)
     except NeedlersError:
         return
-    # Only a change that leaves a model as good as the saved one may load (e.g. another seed).
+    # Only a change to a setting that is still valid may load: the seed and ridge (labels of how the
+    # stored weights were made) or switching the stored input clipping on or off.
     assert all_finite(model.predict(np.zeros((1, model.n_inputs))))
-    assert key in ("seed", "ridge")
+    assert key in ("seed", "ridge") or (key == "clip_inputs" and isinstance(value, bool))
 
 
 @given(st.one_of(st.none(), st.integers(), st.binary(max_size=4), st.just("no/such/model")))

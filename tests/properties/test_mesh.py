@@ -6,7 +6,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from hostile import HUGE_INTEGERS, NOT_AN_INTEGER, bad_vectors3, positive_reals, refused
+from hostile import (
+    HUGE_INTEGERS,
+    NON_FINITE,
+    NOT_A_NUMBER,
+    NOT_AN_INTEGER,
+    bad_vectors3,
+    positive_reals,
+    refused,
+)
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -94,7 +102,7 @@ VALID_GRADING = {
 }
 
 
-@given(st.sampled_from(sorted(VALID_GRADING)), st.one_of(NOT_AN_INTEGER, st.just(-0.01)))
+@given(st.sampled_from(sorted(VALID_GRADING)), st.one_of(NOT_A_NUMBER, NON_FINITE, st.just(-0.01)))
 def test_a_bad_grading_value_is_refused(key: str, bad: Any) -> None:
     grading: dict[str, Any] = {**VALID_GRADING, key: bad}
     refused(lambda: needlers.graded_box_mesh((0.06, 0.06, 0.06), **grading), key, bad)
