@@ -170,6 +170,9 @@ fn bad_box_parameters_are_rejected() {
         ([0.0, 1.0, 1.0], [1, 1, 1], "size_m[0]"),
         ([1.0, f64::NAN, 1.0], [1, 1, 1], "size_m[1]"),
         ([1.0, 1.0, -2.0], [1, 1, 1], "size_m[2]"),
+        // Beyond 1 km the volume checks overflow (a 1e150 m box was reported as degenerate tets).
+        ([1.0, 1.0e150, 1.0], [1, 1, 1], "size_m[1]"),
+        ([1.0, 1.0, 1.0], [2, 4, 1 << 31], "cells"),
         ([1.0, 1.0, 1.0], [1, 0, 1], "cells[1]"),
         ([1.0, 1.0, 1.0], [100, 100, 100], "cells"),
     ] {

@@ -51,6 +51,21 @@ fn bad_parameters_are_named() {
         "inner_radius_m",
     );
     rejected(NeedleParams { elements: 0, ..d }, "elements");
+    // Refused before anything is allocated (`1 << 40` elements used to abort on allocation).
+    rejected(
+        NeedleParams {
+            elements: needlers_core::needle::MAX_NEEDLE_ELEMENTS + 1,
+            ..d
+        },
+        "elements",
+    );
+    rejected(
+        NeedleParams {
+            elements: 1 << 40,
+            ..d
+        },
+        "elements",
+    );
     rejected(NeedleParams { poisson: 0.5, ..d }, "poisson");
     rejected(NeedleParams { poisson: -1.0, ..d }, "poisson");
     rejected(NeedleParams { young_pa: 0.0, ..d }, "young_pa");

@@ -94,6 +94,8 @@ fn out_of_range_values_are_rejected_with_key_and_value() {
         ("[needle]\ninner_radius_m = 0.001", "needle.inner_radius_m"),
         ("[needle]\npoisson = -1.0", "needle.poisson"),
         ("[needle]\nelements = 0", "needle.elements"),
+        ("[needle]\nelements = 2147483648", "needle.elements"),
+        ("[tissue]\nsize_m = [1e150, 0.1, 0.14]", "tissue.size_m[0]"),
         (
             "[interaction]\ncutting_force_n = 0.0",
             "interaction.cutting_force_n",
@@ -105,6 +107,14 @@ fn out_of_range_values_are_rejected_with_key_and_value() {
         (
             "[interaction]\nsolver_max_iterations = 0",
             "interaction.solver_max_iterations",
+        ),
+        (
+            "[interaction]\nsolver_max_iterations = 2147483648",
+            "interaction.solver_max_iterations",
+        ),
+        (
+            "[trajectory]\ngrid_counts = [100000, 100000]",
+            "trajectory.grid_counts",
         ),
         ("[simulation]\ndt_s = 0.0", "simulation.dt_s"),
         (
