@@ -50,6 +50,8 @@ class ElmController:
     model: ELMRegressor
 
     def __post_init__(self) -> None:
+        if not isinstance(self.model, ELMRegressor):
+            raise InvalidParameterError(f"`model` must be an ELMRegressor, got {shown(self.model)}")
         self.policy = self.model.native_policy()
 
 

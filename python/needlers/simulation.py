@@ -205,6 +205,10 @@ class Simulator:
         the target minus the tip (mm) to a displacement (mm), clipped to the speed limit per axis (the
         paper's rollout rule). Finishes a step begun by :meth:`inverse_command`. Returns the report, the
         displacement applied (m) and the command's time (s)."""
+        if not isinstance(policy, _core.ElmPolicy):
+            raise InvalidParameterError(
+                f"`policy` must be a native ELM policy (ELMRegressor.native_policy()), got {shown(policy)}"
+            )
         return self._core.step_elm(policy, vector3("target_m", target_m))
 
     def step_toward(self, base_target_m: Any) -> StepReport:

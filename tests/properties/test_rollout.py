@@ -12,8 +12,9 @@ from hostile import NON_FINITE, NOT_A_NUMBER, NOT_AN_INTEGER, refused
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from needlers.elm import ELMRegressor
 from needlers.pipeline import QUICK_SCENE
-from needlers.rollout import run_insertion
+from needlers.rollout import ElmController, run_insertion
 from needlers.trajectories import straight
 
 SHORT = straight((0.0005, -0.0005, 0.002))
@@ -37,6 +38,23 @@ def test_a_bad_seed_is_refused(bad: Any) -> None:
 @given(st.one_of(NOT_A_NUMBER, st.just("elm")))
 def test_a_bad_controller_is_refused(bad: Any) -> None:
     refused(lambda: insert(controller=bad), "controller", bad)
+
+
+@given(st.one_of(NOT_A_NUMBER, st.just("model.npz")))
+def test_a_learned_controller_without_a_model_is_refused(bad: Any) -> None:
+    refused(lambda: ElmController(bad), "model")
+
+
+@settings(max_examples=3)
+@given(st.booleans())
+def test_a_learned_insertion_logs_finite_rows(teacher_labels: bool) -> None:
+    rng = np.random.default_rng(2)
+    model = ELMRegressor(hidden=5).fit(rng.normal(size=(30, 6)), 0.05 * rng.normal(size=(30, 3)))
+    rows = insert(controller=ElmController(model), teacher_labels=teacher_labels)
+    assert rows.height > 0 and np.all(np.isfinite(rows.select(pl.col(pl.Float64)).to_numpy()))
+    assert set(rows["command_status"]) <= (
+        {"solved", "fallback_scaled", "fallback_hold"} if teacher_labels else {"elm"}
+    )
 
 
 @given(st.one_of(NOT_A_NUMBER, st.just(SHORT.to_dict())))

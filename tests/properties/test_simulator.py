@@ -13,6 +13,7 @@ from hostile import NOT_A_NUMBER, all_finite, bad_vectors3, refused
 from hypothesis import given
 from hypothesis import strategies as st
 
+from needlers.elm import ELMRegressor
 from needlers.errors import ConfigError, InvalidParameterError
 from needlers.pipeline import QUICK_SCENE
 from needlers.simulation import Simulator
@@ -155,6 +156,26 @@ def test_an_inverse_step_toward_a_target_below_the_entry_is_finite(
     report, command = sim.step_inverse(target)
     assert all_finite(report.tip_position_m, command.displacement_m, command.tip_jacobian)
     assert np.all(np.abs(command.displacement_m) <= sim.step_limit_m * (1 + 1e-9))
+
+
+@cache
+def controller_network() -> ELMRegressor:
+    """A 6 -> 3 network of small commands (mm), the shape of a learned controller."""
+    rng = np.random.default_rng(1)
+    return ELMRegressor(hidden=5).fit(rng.normal(size=(30, 6)), 0.05 * rng.normal(size=(30, 3)))
+
+
+@given(st.one_of(NOT_A_NUMBER, st.just(object())))
+def test_a_policy_that_is_no_native_network_is_refused(bad: Any) -> None:
+    refused(lambda: simulator().step_elm(bad, (0.0, 0.0, 0.01)), "policy")
+
+
+@given(st.tuples(st.floats(-0.005, 0.005), st.floats(-0.005, 0.005), st.floats(0.002, 0.02)))
+def test_a_learned_step_is_finite_and_within_the_speed_limit(target: tuple[float, float, float]) -> None:
+    sim = simulator()
+    report, displacement, command_s = sim.step_elm(controller_network().native_policy(), target)
+    assert all_finite(report.tip_position_m, displacement, command_s)
+    assert np.all(np.abs(displacement) <= sim.step_limit_m * (1 + 1e-12))
 
 
 def test_aligning_after_the_first_step_is_a_parameter_error() -> None:
