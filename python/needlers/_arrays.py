@@ -46,7 +46,7 @@ def float_array(name: str, value: Any, shape: Sequence[int | None]) -> FloatArra
             f"`{name}` must be an array of shape {_shape_text(shape)}: {error}"
         ) from None
     real_dtype = np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
-    if array.dtype == np.bool_ or _holds_bools(value) or not real_dtype:
+    if array.dtype == np.bool_ or holds_bools(value) or not real_dtype:
         got = "bools" if real_dtype else f"dtype {array.dtype}"
         raise InvalidParameterError(f"`{name}` must hold real numbers (float64), got {got}: {shown(value)}")
     if array.ndim != len(shape) or any(
@@ -74,7 +74,7 @@ def index_array(name: str, value: Any, shape: Sequence[int | None]) -> IntArray:
         ) from None
     if array.size == 0 and array.dtype == np.float64:
         array = array.astype(np.int64)  # an empty Python list arrives as float64
-    if _holds_bools(value) or not np.issubdtype(array.dtype, np.integer):
+    if holds_bools(value) or not np.issubdtype(array.dtype, np.integer):
         got = "bools" if np.issubdtype(array.dtype, np.integer) else f"dtype {array.dtype}"
         raise InvalidParameterError(f"`{name}` must hold integer indices (int64), got {got}: {shown(value)}")
     if array.ndim != len(shape) or any(
@@ -94,12 +94,12 @@ def index_array(name: str, value: Any, shape: Sequence[int | None]) -> IntArray:
 _INT64_MAX = int(np.iinfo(np.int64).max)
 
 
-def _holds_bools(value: Any) -> bool:
-    """Whether a (nested) sequence holds a bool, which NumPy would silently turn into 0 or 1."""
+def holds_bools(value: Any) -> bool:
+    """Whether a (nested) list or tuple holds a bool, which NumPy would silently turn into 0 or 1."""
     if isinstance(value, (bool, np.bool_)):
         return True
     if isinstance(value, (list, tuple)):
-        return any(_holds_bools(item) for item in value)
+        return any(holds_bools(item) for item in value)
     return False
 
 

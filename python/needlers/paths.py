@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 import polars as pl
 
-from needlers._arrays import FloatArray
+from needlers._arrays import FloatArray, holds_bools, shown
 from needlers.errors import InvalidParameterError
 from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
@@ -43,6 +43,7 @@ from needlers.trajectories import Trajectory
 
 __all__ = [
     "DEFAULT_MAX_BENDING_STRAIN",
+    "MAX_PATH_POINTS",
     "PATH_SUFFIXES",
     "PathLimits",
     "check_path",
@@ -54,6 +55,8 @@ __all__ = [
 
 DEFAULT_MAX_BENDING_STRAIN = 0.01
 PATH_SUFFIXES: tuple[str, ...] = (".csv", ".parquet")
+# Most points of a path: a point every 0.1 mm over 1 m; its arc-length table has 256 samples per segment.
+MAX_PATH_POINTS = 10_000
 # How far the first point may sit from the entry point (m): files written in mm round to 1 um at best.
 ENTRY_TOLERANCE_M = 1e-6
 # Spacing of the samples at which a path is checked (m), besides its points; a needle's curvature cannot
@@ -95,17 +98,22 @@ class PathLimits:
 
 
 def path(points_m: npt.ArrayLike, *, trajectory_id: int = 0, name: str = "`points_m`") -> Trajectory:
-    """The path through ``points_m`` (N >= 2, 3) [m], from the entry point (the origin) on; consecutive
-    points must differ. Not yet checked against a scene: :func:`check_path` does that. ``name`` is what
-    error messages call the points."""
+    """The path through ``points_m`` (2 <= N <= :data:`MAX_PATH_POINTS`, 3) [m], from the entry point (the
+    origin) on; consecutive points must differ. Not yet checked against a scene: :func:`check_path` does
+    that. ``name`` is what error messages call the points."""
     try:
-        points = np.asarray(points_m, dtype=np.float64)
+        raw = np.asarray(points_m)
     except (TypeError, ValueError):
+        raw = np.asarray(None)
+    if holds_bools(points_m) or raw.dtype.kind not in "iuf":  # strings, complex, bools are not coerced
         raise InvalidParameterError(
-            f"{name} must be N >= 2 points of x, y, z [m], got {points_m!r}"
-        ) from None
-    if points.ndim != 2 or points.shape[0] < 2 or points.shape[1] != 3:
-        raise InvalidParameterError(f"{name} must have shape (N >= 2, 3) [m], got {points.shape}")
+            f"{name} must be N >= 2 points of x, y, z [m] (real numbers), got {shown(points_m)}"
+        )
+    points = raw.astype(np.float64)
+    if points.ndim != 2 or not 2 <= points.shape[0] <= MAX_PATH_POINTS or points.shape[1] != 3:
+        raise InvalidParameterError(
+            f"{name} must have shape (N, 3) [m] with 2 <= N <= {MAX_PATH_POINTS}, got {points.shape}"
+        )
     bad = np.flatnonzero(~np.all(np.isfinite(points), axis=1))
     if bad.size:
         raise InvalidParameterError(

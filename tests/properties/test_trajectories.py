@@ -12,6 +12,8 @@ from hostile import HUGE_INTEGERS, NON_FINITE, NOT_A_NUMBER, NOT_AN_INTEGER, all
 from hypothesis import given
 from hypothesis import strategies as st
 
+from needlers.paths import MAX_PATH_POINTS
+from needlers.paths import path as user_path
 from needlers.trajectories import (
     Trajectory,
     curved,
@@ -130,3 +132,41 @@ def test_a_bad_exploration_count_is_refused(bad: Any) -> None:
 @given(st.one_of(NOT_AN_INTEGER, st.integers(max_value=-1)))
 def test_a_bad_exploration_seed_is_refused(bad: Any) -> None:
     refused(lambda: exploration_curves(2, bad, training_grid(counts=(2, 2))), "seed", bad)
+
+
+@given(
+    st.lists(
+        st.tuples(*(st.floats(-0.002, 0.002) for _ in range(2)), st.floats(0.001, 0.004)),
+        min_size=1,
+        max_size=6,
+    )
+)
+def test_a_user_path_from_the_entry_point_is_finite_along_its_length(
+    tail: list[tuple[float, float, float]],
+) -> None:
+    points = np.cumsum([(0.0, 0.0, 0.0), *tail], axis=0)
+    trajectory = user_path(points)
+    s = np.linspace(0.0, trajectory.length_m, 7)
+    assert trajectory.length_m >= trajectory.chord_length_m * (1 - 1e-9)
+    assert all_finite(trajectory.points(s), trajectory.directions(s), trajectory.curvatures(s))
+    assert np.allclose(trajectory.point(trajectory.length_m), points[-1])
+
+
+@given(
+    st.one_of(
+        NOT_A_NUMBER,
+        st.sampled_from(
+            [
+                [[0, 0, 0], ["0", "0", "0.01"]],
+                [[0, 0, 0], [0, 0, 1j]],
+                [[0, 0, 0], [True, False, True]],
+                [[0, 0, 0]],
+                [[0, 0, 0], [0, 0, 0.01, 0]],
+                [[0, 0, 0], [0, 0, np.nan]],
+            ]
+        ),
+        st.just(np.zeros((MAX_PATH_POINTS + 1, 3))),
+    )
+)
+def test_bad_path_points_are_refused(bad: Any) -> None:
+    refused(lambda: user_path(bad), "points_m")
