@@ -438,16 +438,13 @@ class ELMRegressor:
                 "column set to 1; arrays x_mean, x_std, y_mean, y_std in the .npz",
             },
             "arrays": {key: list(value.shape) for key, value in arrays.items()},
-            "scene": dict(scene) if scene is not None else None,
-            "dataset": dict(dataset) if dataset is not None else None,
+            "scene": _json_mapping("scene", scene),
+            "dataset": _json_mapping("dataset", dataset),
             "train_rmse": _rmse_dict("train_rmse", train_rmse),
             "test_rmse": _rmse_dict("test_rmse", test_rmse),
-            "extra": dict(extra) if extra is not None else {},
+            "extra": _json_mapping("extra", extra) or {},
         }
-        try:
-            text = json.dumps(metadata, indent=2, allow_nan=False)
-        except (TypeError, ValueError) as error:
-            raise InvalidParameterError(f"`extra` must be JSON-serialisable and finite: {error}") from None
+        text = json.dumps(metadata, indent=2, allow_nan=False)
         npz_path.parent.mkdir(parents=True, exist_ok=True)
         with npz_path.open("wb") as handle:  # a file handle stops numpy from appending another suffix
             np.savez(handle, **arrays)  # type: ignore[arg-type]  # numpy stubs type `allow_pickle` into **kwds
@@ -590,13 +587,25 @@ def _read_model_arrays(npz_path: Path, parameter: str) -> dict[str, np.ndarray[A
     return arrays
 
 
+def _json_mapping(name: str, value: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """``value`` as a dict that JSON can write (finite numbers only), or an error naming ``name``."""
+    if value is None:
+        return None
+    if not isinstance(value, Mapping):
+        raise InvalidParameterError(f"`{name}` must be a mapping (JSON object), got {shown(value)}")
+    try:
+        json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError) as error:
+        raise InvalidParameterError(f"`{name}` must be JSON-serialisable and finite: {error}") from None
+    return dict(value)
+
+
 def _rmse_dict(name: str, value: Mapping[str, float] | None) -> dict[str, float] | None:
     if value is None:
         return None
-    result = {str(k): float(v) for k, v in value.items()}
-    if not all(math.isfinite(v) and v >= 0.0 for v in result.values()):
-        raise InvalidParameterError(f"`{name}` must map names to finite RMSE values >= 0, got {result}")
-    return result
+    if not isinstance(value, Mapping):
+        raise InvalidParameterError(f"`{name}` must map names to RMSE values, got {shown(value)}")
+    return {str(k): positive(f"{name}[{k!r}]", v, allow_zero=True) for k, v in value.items()}
 
 
 __all__ = ["ACTIVATIONS", "MAX_HIDDEN", "Activation", "ELMRegressor", "unit_of"]

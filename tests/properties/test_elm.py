@@ -173,6 +173,30 @@ def test_a_model_description_with_a_bad_entry_is_refused_or_consistent(key: str,
     assert key in ("seed", "ridge") or (key == "clip_inputs" and isinstance(value, bool))
 
 
+NOT_JSON = st.sampled_from([{"x": object()}, {"x": np.nan}, {"x": [np.inf]}])
+NOT_A_MAPPING = st.one_of(st.integers(), st.text(max_size=3), st.lists(st.integers(), max_size=2))
+
+
+def saving_refuses(name: str, bad: Any) -> None:
+    model = fitted(np.arange(6.0).reshape(3, 2), np.arange(3.0).reshape(3, 1))
+    folder = Path(tempfile.mkdtemp())
+    refused(lambda: model.save(folder / "model", **{name: bad}), name)
+    assert list(folder.iterdir()) == []  # nothing written
+
+
+@given(st.sampled_from(["extra", "scene", "dataset"]), st.one_of(NOT_JSON, NOT_A_MAPPING))
+def test_provenance_that_json_cannot_hold_is_refused_when_saving(name: str, bad: Any) -> None:
+    saving_refuses(name, bad)
+
+
+@given(
+    st.sampled_from(["train_rmse", "test_rmse"]),
+    st.one_of(NOT_JSON, NOT_A_MAPPING, st.sampled_from([{"x_mm": -1.0}, {"x_mm": "0.1"}, {"x_mm": None}])),
+)
+def test_a_bad_rmse_is_refused_when_saving(name: str, bad: Any) -> None:
+    saving_refuses(name, bad)
+
+
 @given(st.one_of(st.none(), st.integers(), st.binary(max_size=4), st.just("no/such/model")))
 def test_loading_what_is_no_model_is_refused(bad: Any) -> None:
     refused(lambda: ELMRegressor.load(bad), "path")
