@@ -108,7 +108,7 @@ def test_exploration_curves_join_the_rollouts_and_workers_do_not_change_the_mode
     record = inline.recipe["dagger"]
     assert record["curves"] == 2 and record["curve_seeds"] == [dagger.curve_seed(0, 1)]
     assert inline.train_rows == parallel.train_rows
-    with pytest.raises(InvalidParameterError, match="`curves` must be an integer >= 0, got -1"):
+    with pytest.raises(InvalidParameterError, match="`curves` must be an integer >= 0 and <= 10000, got -1"):
         dagger.train_with_dagger(dataset, recipe, rounds=1, curves=-1)
     with pytest.raises(InvalidParameterError, match="`workers` must be an integer >= 1, got 0"):
         dagger.train_with_dagger(dataset, recipe, rounds=1, workers=0)

@@ -33,19 +33,24 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from needlers._arrays import integer
 from needlers._pool import as_finished
 from needlers.dataset.schema import COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError, NeedlersError, SceneMismatchError
 from needlers.metrics import trajectory_metrics
 from needlers.provenance import scene_sha256
-from needlers.recipes import Recipe, fit_recipe, split_data
+from needlers.recipes import Recipe, check_settings, fit_recipe, split_data
 from needlers.rollout import ElmController, run_insertion
 from needlers.simulation import Simulator
 from needlers.training import TrainingData, TrainResult, fit_elm, frame_rmse, load_training_data
-from needlers.trajectories import Trajectory, exploration_curves
+from needlers.trajectories import MAX_TRAJECTORIES, Trajectory, exploration_curves
 
-__all__ = ["DaggerRound", "rollout_seed", "train_with_dagger"]
+__all__ = ["MAX_ROUNDS", "DaggerRound", "rollout_seed", "train_with_dagger"]
+
+#: Most rounds of data aggregation one training runs (each simulates every chosen trajectory again; the
+#: recipes use one).
+MAX_ROUNDS = 100
 
 
 @dataclass(frozen=True)
@@ -166,21 +171,18 @@ def train_with_dagger(
     """Train with ``recipe`` on the dataset, then run ``rounds`` rounds of data aggregation (module notes).
 
     ``trajectories`` caps the straight rollouts per round, ``curves`` adds that many exploration curves
-    per round; ``workers`` processes run them; ``scene_toml`` (default: the dataset's scene) must be the
-    dataset's scene. ``on_round(round)`` reports each finished round, ``on_rollout(round, done, total)``
-    each rollout. The result's ``recipe`` holds the selection and every round; its train RMSE is over the
-    aggregated rows, its test RMSE over the dataset's test rows.
+    per round (at most :data:`MAX_ROUNDS` rounds and 10 000 curves); ``workers`` processes run them;
+    ``scene_toml`` (default: the dataset's scene) must be the dataset's scene. ``on_round(round)``
+    reports each finished round, ``on_rollout(round, done, total)`` each rollout. The result's
+    ``recipe`` holds the selection and every round; its train RMSE is over the aggregated rows, its test
+    RMSE over the dataset's test rows.
     """
-    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
-        raise InvalidParameterError(f"`rounds` must be an integer >= 0, got {rounds!r}")
-    if trajectories is not None and (
-        isinstance(trajectories, bool) or not isinstance(trajectories, int) or trajectories < 1
-    ):
-        raise InvalidParameterError(f"`trajectories` must be an integer >= 1 or None, got {trajectories!r}")
-    for name, value in (("curves", curves), ("workers", workers)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "curves" else 1):
-            bound = 0 if name == "curves" else 1
-            raise InvalidParameterError(f"`{name}` must be an integer >= {bound}, got {value!r}")
+    integer("rounds", rounds, minimum=0, maximum=MAX_ROUNDS)
+    if trajectories is not None:
+        integer("trajectories", trajectories, minimum=1)
+    integer("curves", curves, minimum=0, maximum=MAX_TRAJECTORIES)
+    integer("workers", workers, minimum=1)
+    check_settings(recipe, seed=seed, test_fraction=test_fraction)
     data = dataset if isinstance(dataset, TrainingData) else load_training_data(dataset)
     scene = _scene(data, scene_toml) if rounds > 0 else ""
     noise_m = data.noise_m if data.noise_m is not None else 0.0

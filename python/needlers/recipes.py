@@ -23,6 +23,7 @@ from typing import Any, Literal
 
 import polars as pl
 
+from needlers._arrays import flag, integer, shown
 from needlers.dataset.split import split_rows
 from needlers.elm import ACTIVATIONS, Activation, ELMRegressor
 from needlers.errors import InvalidParameterError
@@ -103,8 +104,8 @@ def resolve_recipe(
 ) -> Recipe:
     """The preset ``preset`` with every given value pinned (a pinned ``hidden`` or ``ridge`` is no longer
     searched)."""
-    if preset not in PRESETS:
-        raise InvalidParameterError(f"`preset` must be one of {list(PRESETS)}, got {preset!r}")
+    if not (isinstance(preset, str) and preset in PRESETS):
+        raise InvalidParameterError(f"`preset` must be one of {list(PRESETS)}, got {shown(preset)}")
     recipe = PRESETS[preset]
     if hidden is not None:
         ELMRegressor(hidden=hidden)  # checks the value
@@ -113,17 +114,17 @@ def resolve_recipe(
         ELMRegressor(ridge=ridge)
         recipe = replace(recipe, ridge=(float(ridge),))
     if activation is not None:
-        if activation not in ACTIVATIONS:
+        if not (isinstance(activation, str) and activation in ACTIVATIONS):
             raise InvalidParameterError(
-                f"`activation` must be one of {list(ACTIVATIONS)}, got {activation!r}"
+                f"`activation` must be one of {list(ACTIVATIONS)}, got {shown(activation)}"
             )
         recipe = replace(recipe, activation=activation)  # type: ignore[arg-type]
     if split_by is not None:
-        if split_by not in ("row", "trajectory"):
-            raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {split_by!r}")
+        if not (isinstance(split_by, str) and split_by in ("row", "trajectory")):
+            raise InvalidParameterError(f"`split_by` must be 'row' or 'trajectory', got {shown(split_by)}")
         recipe = replace(recipe, split_by=split_by)  # type: ignore[arg-type]
     if clip_inputs is not None:
-        recipe = replace(recipe, clip_inputs=bool(clip_inputs))
+        recipe = replace(recipe, clip_inputs=flag("clip_inputs", clip_inputs))
     return recipe
 
 
@@ -145,6 +146,15 @@ class Selection:
             "validation_trajectories": list(self.validation_trajectories),
             "validation_table": [dict(row) for row in self.table],
         }
+
+
+def check_settings(recipe: Any, *, seed: Any, test_fraction: Any) -> None:
+    """Refuse a recipe that is no :class:`Recipe`, a seed that is no integer >= 0 or a fraction outside
+    (0, 1), before any data is read."""
+    if not isinstance(recipe, Recipe):
+        raise InvalidParameterError(f"`recipe` must be a Recipe (see resolve_recipe), got {shown(recipe)}")
+    integer("seed", seed, minimum=0)
+    check_fraction("test_fraction", test_fraction)
 
 
 def split_data(
@@ -203,6 +213,7 @@ def train_recipe(
     dataset: str | Path | TrainingData, recipe: Recipe, *, seed: int = 0, test_fraction: float = 0.1
 ) -> TrainResult:
     """Train a model on a dataset folder (or its loaded :class:`TrainingData`) with ``recipe``."""
+    check_settings(recipe, seed=seed, test_fraction=test_fraction)
     data = dataset if isinstance(dataset, TrainingData) else load_training_data(dataset)
     train_df, test_df = split_data(data, recipe, seed=seed, test_fraction=test_fraction)
     model, selection = fit_recipe(train_df, recipe, seed=seed)

@@ -15,10 +15,12 @@ from hostile import HUGE_INTEGERS, NON_FINITE, NOT_A_NUMBER, NOT_AN_INTEGER, ref
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from needlers.dagger import train_with_dagger
 from needlers.dataset import generate
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS
 from needlers.errors import DatasetError
 from needlers.pipeline import QUICK_SCENE
+from needlers.recipes import resolve_recipe, train_recipe
 from needlers.training import command_rmse, fit_elm, train_elm
 from needlers.trajectories import straight
 
@@ -96,3 +98,32 @@ def test_a_frame_with_a_bad_column_is_refused(column: str, bad: Any) -> None:
 def test_command_rmse_refuses_bad_arrays(bad: Any) -> None:
     refused(lambda: command_rmse(bad, np.zeros((2, 3))), "y_true")
     refused(lambda: command_rmse(np.zeros((2, 3)), bad), "y_pred")
+
+
+@given(
+    st.sampled_from(["preset", "activation", "split_by", "clip_inputs"]),
+    st.one_of(NOT_A_NUMBER, st.just("PAPER")),
+)
+def test_a_bad_recipe_setting_is_refused(name: str, bad: Any) -> None:
+    if bad is None:
+        return  # None leaves the preset's value
+    refused(lambda: resolve_recipe(**{name: bad}), name)
+
+
+@given(
+    st.sampled_from(["rounds", "trajectories", "curves", "workers", "seed"]),
+    st.one_of(NOT_AN_INTEGER, st.integers(max_value=-1), HUGE_INTEGERS),
+)
+def test_a_bad_aggregation_setting_is_refused_before_reading(name: str, bad: Any) -> None:
+    if bad is None and name == "trajectories":
+        return  # None: every training trajectory
+    if name in ("trajectories", "workers", "seed") and type(bad) is int and bad > 0:
+        return  # no upper limit: a cap beyond the pool, more workers than rollouts, any seed
+    arguments: dict[str, Any] = {"rounds": 1, name: bad}
+    refused(lambda: train_with_dagger(never_read(), resolve_recipe(), **arguments), name, bad)
+
+
+@given(st.one_of(NOT_A_NUMBER, st.just("paper")))
+def test_a_recipe_that_is_no_recipe_is_refused(bad: Any) -> None:
+    refused(lambda: train_recipe(never_read(), bad), "recipe")
+    refused(lambda: train_with_dagger(never_read(), bad, rounds=0), "recipe")
