@@ -6,6 +6,7 @@ The physics runs in Rust (``needlers._core.Simulator``); this module checks inpu
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -42,8 +43,13 @@ def read_scene_file(scene: str | Path) -> str:
     """Text of the scene TOML file ``scene``, or of a packaged scene by name (``"thin-needle"``) when no such
     file exists.
 
-    A missing or unreadable file is a :class:`ConfigError` naming it and the packaged scenes.
+    A missing or unreadable file (or one that is not UTF-8 text) is a :class:`ConfigError` naming it and the
+    packaged scenes; a ``scene`` that is no path is an :class:`InvalidParameterError`.
     """
+    if not isinstance(scene, (str, os.PathLike)):
+        raise InvalidParameterError(
+            f"`scene` must be a scene file's path or a packaged scene's name, got {shown(scene)}"
+        )
     file = Path(scene)
     if not file.exists():
         builtin = builtin_scene_text(str(scene))
@@ -51,11 +57,11 @@ def read_scene_file(scene: str | Path) -> str:
             return builtin
     try:
         return file.read_text(encoding="utf-8")
-    except OSError as error:
+    except (OSError, UnicodeDecodeError) as error:
         names = ", ".join(BUILTIN_SCENES)
+        reason = error.strerror if isinstance(error, OSError) else None
         raise ConfigError(
-            f"`scene`: cannot read scene file {str(scene)!r}: {error.strerror or error} "
-            f"(packaged scenes: {names})"
+            f"`scene`: cannot read scene file {str(scene)!r}: {reason or error} (packaged scenes: {names})"
         ) from error
 
 

@@ -5,7 +5,9 @@ step and command methods (bad vectors refused by name, valid steps finite). Scen
 from __future__ import annotations
 
 import contextlib
+import tempfile
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,7 +18,7 @@ from hypothesis import strategies as st
 from needlers.elm import ELMRegressor
 from needlers.errors import ConfigError, InvalidParameterError
 from needlers.pipeline import QUICK_SCENE
-from needlers.simulation import Simulator
+from needlers.simulation import Simulator, read_scene_file
 
 SMALL_CELLS = "cells = [4, 4, 6]"
 
@@ -93,6 +95,27 @@ def test_a_scene_that_is_no_text_is_refused(bad: Any) -> None:
 def test_any_text_is_a_scene_or_a_config_error(text: str) -> None:
     with contextlib.suppress(ConfigError):
         Simulator(QUICK_SCENE + "\n" + text)
+
+
+@given(st.one_of(st.none(), st.integers(), st.binary(max_size=4), st.lists(st.text(max_size=2), max_size=2)))
+def test_a_scene_file_that_is_no_path_is_refused(bad: Any) -> None:
+    refused(lambda: read_scene_file(bad), "scene")
+
+
+@given(st.binary(min_size=1, max_size=16).filter(lambda b: not _is_utf8(b)))
+def test_a_scene_file_that_is_no_text_is_a_config_error(content: bytes) -> None:
+    file = Path(tempfile.mkdtemp()) / "scene.toml"
+    file.write_bytes(content)
+    error = refused(lambda: read_scene_file(file), "scene")
+    assert isinstance(error, ConfigError)
+
+
+def _is_utf8(content: bytes) -> bool:
+    try:
+        content.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
 
 
 @cache
