@@ -18,11 +18,12 @@ from needlers.errors import InvalidParameterError
 #: Largest iteration limit a solver accepts (``max_iter``): far more than any converging solve needs.
 MAX_SOLVER_ITERATIONS = 10_000
 
+_INT64_MAX = int(np.iinfo(np.int64).max)
+# Longest repr of a value shown in an error message.
+_SHOWN_CHARACTERS = 80
+
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-
-
-_SHOWN_CHARACTERS = 80
 
 
 def _shape_text(shape: Sequence[int | None]) -> str:
@@ -91,9 +92,6 @@ def index_array(name: str, value: Any, shape: Sequence[int | None]) -> IntArray:
     return result
 
 
-_INT64_MAX = int(np.iinfo(np.int64).max)
-
-
 def holds_bools(value: Any) -> bool:
     """Whether a (nested) list or tuple holds a bool, which NumPy would silently turn into 0 or 1."""
     if isinstance(value, (bool, np.bool_)):
@@ -112,12 +110,10 @@ def vector3(name: str, value: Any) -> tuple[float, float, float]:
 def real(name: str, value: Any) -> float:
     """Return ``value`` as a finite float (range checks are left to the caller or the core).
 
-    Python and NumPy ints and floats are accepted (a 0-d or one-element array too); bools, strings,
-    bytes, complex numbers and ``None`` are refused.
+    Python and NumPy ints and floats are accepted (a 0-d array too); bools, strings, bytes, complex
+    numbers and ``None`` are refused.
     """
-    number = value
-    if isinstance(value, np.ndarray) and value.size == 1:
-        number = value.reshape(-1)[0]
+    number = value.item() if isinstance(value, np.ndarray) and value.ndim == 0 else value
     if isinstance(number, (bool, np.bool_)) or not isinstance(number, (int, float, np.integer, np.floating)):
         raise InvalidParameterError(f"`{name}` must be a real number, got {shown(value)}")
     try:
