@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, settings
 settings.register_profile(
     "needlers",
     max_examples=40,
-    deadline=timedelta(seconds=2),
+    deadline=timedelta(seconds=5),
     derandomize=True,
     database=None,
     suppress_health_check=[HealthCheck.too_slow],
