@@ -122,6 +122,19 @@ PLACES = st.sampled_from(
 )
 
 
+def _another_valid_setting(place: tuple[Any, ...], value: Any) -> bool:
+    """Whether ``value`` is a setting generation could have written: another seed, noise or scene text
+    (a scene text is checked for its type only; validate does not parse it)."""
+    key = place[-1] if place[:1] == ("configuration",) and len(place) == 2 else None
+    if key == "scene_toml":
+        return isinstance(value, str) and bool(value)
+    if key == "seed":
+        return type(value) is int and value >= 0
+    if key == "noise_m":
+        return type(value) in (int, float) and 0.0 <= value < float("inf")
+    return False
+
+
 def damaged_copy(dataset: Path, place: tuple[Any, ...], value: Any) -> Path | None:
     """A copy of ``dataset`` with the manifest entry at ``place`` replaced by ``value`` (None: unchanged)."""
     manifest = json.loads((dataset / MANIFEST_NAME).read_text(encoding="utf-8"))
@@ -141,8 +154,8 @@ def damaged_copy(dataset: Path, place: tuple[Any, ...], value: Any) -> Path | No
 def test_a_damaged_manifest_is_reported_and_never_read_silently(
     dataset: Path, place: tuple[Any, ...], value: Any
 ) -> None:
-    if place[-1] == "scene_toml" and isinstance(value, str):
-        return  # a scene text is checked for its type only (validate does not parse it)
+    if _another_valid_setting(place, value):
+        return  # undetectable without regenerating the shards
     folder = damaged_copy(dataset, place, value)
     if folder is None:
         return

@@ -105,8 +105,8 @@ def test_command_rmse_refuses_bad_arrays(bad: Any) -> None:
     st.one_of(NOT_A_NUMBER, st.just("PAPER")),
 )
 def test_a_bad_recipe_setting_is_refused(name: str, bad: Any) -> None:
-    if bad is None:
-        return  # None leaves the preset's value
+    if bad is None or (name == "clip_inputs" and isinstance(bad, bool)):
+        return  # None leaves the preset's value; True and False are valid switches
     refused(lambda: resolve_recipe(**{name: bad}), name)
 
 
