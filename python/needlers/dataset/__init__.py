@@ -8,6 +8,7 @@ columns are documented in :mod:`needlers.dataset.schema`.
 from needlers.dataset.generate import GenerateSummary, generate, trajectory_seed
 from needlers.dataset.info import column_summary, info, validate
 from needlers.dataset.manifest import load_manifest
+from needlers.dataset.randomisation import Randomisation
 from needlers.dataset.read import read_dataset
 from needlers.dataset.schema import COLUMNS, INPUT_COLUMNS, OUTPUT_COLUMNS, SCHEMA_VERSION
 from needlers.dataset.split import split_rows
@@ -18,6 +19,7 @@ __all__ = [
     "OUTPUT_COLUMNS",
     "SCHEMA_VERSION",
     "GenerateSummary",
+    "Randomisation",
     "column_summary",
     "generate",
     "info",

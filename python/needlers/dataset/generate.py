@@ -1,8 +1,11 @@
 """Dataset generation: one simulated insertion per trajectory, one Parquet shard each, resumable.
 
 Each trajectory's noise seed is derived from ``(seed, trajectory_id)`` alone, so the rows do not depend
-on the number of workers or on the order in which trajectories finish. Workers are separate processes
-started with the ``spawn`` method (safe with the native core's threads); ``workers=1`` runs inline.
+on the number of workers or on the order in which trajectories finish. With a
+:class:`~needlers.dataset.randomisation.Randomisation` each trajectory also draws its own scene
+parameters from the seed, simulates with them and records them in its shard and the manifest. Workers
+are separate processes started with the ``spawn`` method (safe with the native core's threads);
+``workers=1`` runs inline.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from needlers.dataset.manifest import (
     shard_records,
     write_manifest,
 )
+from needlers.dataset.randomisation import Randomisation, scene_with
 from needlers.dataset.schema import conform
 from needlers.dataset.shards import (
     SHARD_PATTERN,
@@ -137,6 +141,8 @@ class _Task:
     noise_m: float
     seed: int
     folder: str
+    # The trajectory's drawn scene parameters (already in ``scene_toml``), logged as columns.
+    parameters: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -163,6 +169,10 @@ def _run_trajectory(task: _Task) -> _Outcome:
     try:
         frame = task.runner(trajectory, scene_toml=task.scene_toml, noise_m=task.noise_m, seed=task.seed)
         frame = conform(frame)
+        if task.parameters:
+            frame = conform(
+                frame.with_columns(pl.lit(v, dtype=pl.Float64).alias(n) for n, v in task.parameters)
+            )
         _check_rows(frame, trajectory)
         record = write_shard(Path(task.folder), trajectory.trajectory_id, frame)
     except Exception as error:  # one failing trajectory must not stop the others
@@ -301,6 +311,7 @@ def generate(
     overwrite: bool = False,
     runner: Runner | None = None,
     progress: bool = True,
+    randomisation: Randomisation | None = None,
 ) -> GenerateSummary:
     """Simulate every trajectory and write its rows as a Parquet shard in the dataset folder.
 
@@ -311,6 +322,7 @@ def generate(
     Rerunning with the same configuration keeps intact shards and redoes missing or damaged ones; a
     folder made with another configuration is refused unless ``overwrite=True``. ``runner`` defaults to
     ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``.
+    ``randomisation``: per-trajectory scene parameters drawn from ``seed`` (module notes).
     """
     started = time.perf_counter()
     _check_settings(noise_m, seed, workers, overwrite, progress)
@@ -327,6 +339,9 @@ def generate(
         noise_m=float(noise_m),
         controller=CONTROLLER,
         trajectories=tuple(t.to_dict() for t in chosen),
+        randomisation=None
+        if randomisation is None
+        else randomisation.record(seed, [t.trajectory_id for t in chosen]),
     )
     if folder.exists() and not folder.is_dir():
         raise DatasetError(f"{str(folder)!r} exists and is not a folder")
@@ -358,14 +373,19 @@ def _generate_locked(
 
     save()
     reused = len(shards)
+    drawn = {
+        int(entry["trajectory_id"]): {k: float(v) for k, v in entry.items() if k != "trajectory_id"}
+        for entry in (configuration.randomisation or {}).get("values", [])
+    }
     tasks = [
         _Task(
             runner,
             t.to_dict(),
-            scene_text,
+            scene_with(scene_text, drawn[t.trajectory_id]) if t.trajectory_id in drawn else scene_text,
             float(noise_m),
             trajectory_seed(seed, t.trajectory_id),
             str(folder),
+            tuple(drawn.get(t.trajectory_id, {}).items()),
         )
         for t in chosen
         if t.trajectory_id not in shards

@@ -46,18 +46,25 @@ class Configuration:
     noise_m: float
     controller: str
     trajectories: tuple[dict[str, Any], ...]
+    # Tissue-parameter randomisation (``needlers.dataset.randomisation.Randomisation.record``: ranges and
+    # every trajectory's values); None, and absent from the manifest, for a dataset on the scene alone.
+    randomisation: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        record = {
             "scene_toml": self.scene_toml,
             "seed": self.seed,
             "noise_m": self.noise_m,
             "controller": self.controller,
             "trajectories": [dict(t) for t in self.trajectories],
         }
+        if self.randomisation is not None:
+            record["randomisation"] = self.randomisation
+        return record
 
 
-_CONFIGURATION_KEYS = tuple(f.name for f in fields(Configuration))
+_OPTIONAL_KEYS = ("randomisation",)
+_CONFIGURATION_KEYS = tuple(f.name for f in fields(Configuration) if f.name not in _OPTIONAL_KEYS)
 
 
 def new_manifest(configuration: Configuration, package_version: str) -> dict[str, Any]:
@@ -67,10 +74,15 @@ def new_manifest(configuration: Configuration, package_version: str) -> dict[str
         "schema_version": SCHEMA_VERSION,
         "package_version": package_version,
         "configuration": configuration.to_dict(),
-        "columns": columns_json(),
+        "columns": columns_json(_randomised_names(configuration)),
         "shards": [],
         "failures": [],
     }
+
+
+def _randomised_names(configuration: Configuration) -> tuple[str, ...]:
+    ranges = (configuration.randomisation or {}).get("ranges") or {}
+    return tuple(ranges)
 
 
 def write_manifest(folder: Path, manifest: dict[str, Any]) -> None:
@@ -230,8 +242,8 @@ def configuration_differences(manifest: dict[str, Any], configuration: Configura
     stored = manifest.get("configuration", {})
     # A JSON round trip makes tuples lists and keeps floats exact, so the comparison is like for like.
     wanted = json.loads(json.dumps(configuration.to_dict()))
-    for key, value in wanted.items():
-        if stored.get(key) != value:
+    for key in (*_CONFIGURATION_KEYS, *_OPTIONAL_KEYS):
+        if stored.get(key) != wanted.get(key):
             differences.append("scene" if key == "scene_toml" else key)
     return differences
 

@@ -2,6 +2,11 @@
 
 Positions and displacements are in mm (the dataset edge), times in s. ELM inputs are
 ``effector_{x,y,z}_mm`` and ``error_{x,y,z}_mm``; outputs are ``command_{x,y,z}_mm``.
+
+A dataset generated with tissue-parameter randomisation (:mod:`needlers.dataset.randomisation`) adds,
+after these, the scene parameters its trajectory was simulated with (:data:`SCENE_PARAMETER_COLUMNS`,
+constant within a shard); every shard of such a dataset has the same ones. A scene parameter column is named
+``<section>_<key>`` after its scene key (``tissue_young_pa`` is ``[tissue] young_pa``).
 """
 
 from __future__ import annotations
@@ -58,7 +63,15 @@ COLUMNS: tuple[Column, ...] = (
     Column("command_status", pl.Utf8, "", 'QP status ("solved", ...) or "elm"'),
 )
 
+# Optional, after COLUMNS: the scene parameters a randomised trajectory drew (one value per shard).
+SCENE_PARAMETER_COLUMNS: tuple[Column, ...] = (
+    Column("tissue_young_pa", pl.Float64, "Pa", "foam Young's modulus of this trajectory's scene"),
+    Column("tissue_poisson", pl.Float64, "", "foam Poisson ratio of this trajectory's scene"),
+    Column("needle_young_pa", pl.Float64, "Pa", "needle Young's modulus of this trajectory's scene"),
+)
+
 COLUMN_NAMES: tuple[str, ...] = tuple(column.name for column in COLUMNS)
+SCENE_PARAMETER_NAMES: tuple[str, ...] = tuple(column.name for column in SCENE_PARAMETER_COLUMNS)
 INPUT_COLUMNS: tuple[str, ...] = tuple(f"{p}_{a}_mm" for p in ("effector", "error") for a in "xyz")
 OUTPUT_COLUMNS: tuple[str, ...] = tuple(f"command_{a}_mm" for a in "xyz")
 
@@ -73,14 +86,19 @@ def empty_frame() -> pl.DataFrame:
     return pl.DataFrame(schema=polars_schema())
 
 
-def columns_json() -> list[dict[str, str]]:
-    """The column table as JSON-able records (for manifests)."""
-    return [{"name": c.name, "dtype": c.dtype_name, "unit": c.unit, "meaning": c.meaning} for c in COLUMNS]
+def columns_json(scene_parameters: tuple[str, ...] = ()) -> list[dict[str, str]]:
+    """The column table as JSON-able records (for manifests), with the named scene parameter columns."""
+    chosen = (*COLUMNS, *(c for c in SCENE_PARAMETER_COLUMNS if c.name in scene_parameters))
+    return [{"name": c.name, "dtype": c.dtype_name, "unit": c.unit, "meaning": c.meaning} for c in chosen]
 
 
 def schema_problems(schema: pl.Schema) -> list[str]:
-    """Differences between ``schema`` and the dataset schema (empty when they match exactly)."""
+    """Differences between ``schema`` and the dataset schema (empty when they match exactly); scene
+    parameter columns may follow the documented ones, in :data:`SCENE_PARAMETER_COLUMNS` order."""
     expected = polars_schema()
+    for column in SCENE_PARAMETER_COLUMNS:
+        if column.name in schema:
+            expected[column.name] = column.dtype()
     problems: list[str] = []
     missing = [name for name in expected if name not in schema]
     extra = [name for name in schema if name not in expected]
@@ -101,7 +119,7 @@ def conform(frame: pl.DataFrame) -> pl.DataFrame:
     problems = [p for p in schema_problems(frame.schema) if p != _ORDER_PROBLEM]
     if problems:
         raise DatasetError("rows do not match the dataset schema: " + "; ".join(problems))
-    return frame.select(COLUMN_NAMES)
+    return frame.select(*COLUMN_NAMES, *(name for name in SCENE_PARAMETER_NAMES if name in frame.columns))
 
 
 __all__ = [
@@ -109,6 +127,8 @@ __all__ = [
     "COLUMN_NAMES",
     "INPUT_COLUMNS",
     "OUTPUT_COLUMNS",
+    "SCENE_PARAMETER_COLUMNS",
+    "SCENE_PARAMETER_NAMES",
     "SCHEMA_VERSION",
     "Column",
     "columns_json",
