@@ -25,7 +25,7 @@ the same model.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -35,7 +35,7 @@ import polars as pl
 
 from needlers._arrays import integer
 from needlers._pool import as_finished
-from needlers.dataset.schema import COLUMNS
+from needlers.dataset.schema import COLUMNS, INPUT_COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError, NeedlersError, SceneMismatchError
 from needlers.metrics import trajectory_metrics
@@ -167,13 +167,15 @@ def train_with_dagger(
     workers: int = 1,
     on_round: Callable[[DaggerRound], None] | None = None,
     on_rollout: Callable[[int, int, int], None] | None = None,
+    test_trajectories: Collection[int] | None = None,
 ) -> TrainResult:
     """Train with ``recipe`` on the dataset, then run ``rounds`` rounds of data aggregation (module notes).
 
     ``trajectories`` caps the straight rollouts per round, ``curves`` adds that many exploration curves
     per round (at most :data:`MAX_ROUNDS` rounds and 10 000 curves); ``workers`` processes run them;
     ``scene_toml`` (default: the dataset's scene) must be the dataset's scene. ``on_round(round)``
-    reports each finished round, ``on_rollout(round, done, total)`` each rollout. The result's
+    reports each finished round, ``on_rollout(round, done, total)`` each rollout. ``test_trajectories``
+    holds those trajectories out as the test rows instead of the recipe's seeded split. The result's
     ``recipe`` holds the selection and every round; its train RMSE is over the aggregated rows, its test
     RMSE over the dataset's test rows.
     """
@@ -183,10 +185,18 @@ def train_with_dagger(
     integer("curves", curves, minimum=0, maximum=MAX_TRAJECTORIES)
     integer("workers", workers, minimum=1)
     check_settings(recipe, seed=seed, test_fraction=test_fraction)
+    if rounds > 0 and recipe.input_columns != INPUT_COLUMNS:
+        raise InvalidParameterError(
+            f"`rounds` = {rounds}: data aggregation rolls the network out in the native step, which takes "
+            f"the effector and error only; recipe {recipe.name!r} also takes "
+            f"{list(recipe.input_columns[len(INPUT_COLUMNS) :])} (use rounds=0)"
+        )
     data = dataset if isinstance(dataset, TrainingData) else load_training_data(dataset)
     scene = _scene(data, scene_toml) if rounds > 0 else ""
     noise_m = data.noise_m if data.noise_m is not None else 0.0
-    train_df, test_df = split_data(data, recipe, seed=seed, test_fraction=test_fraction)
+    train_df, test_df = split_data(
+        data, recipe, seed=seed, test_fraction=test_fraction, test_trajectories=test_trajectories
+    )
     model, selection = fit_recipe(train_df, recipe, seed=seed)
 
     train_ids = set(int(i) for i in train_df["trajectory_id"].unique())
@@ -235,6 +245,7 @@ def train_with_dagger(
             ridge=selection.ridge,
             seed=seed,
             clip_inputs=recipe.clip_inputs,
+            input_columns=recipe.input_columns,
         )
         outcome = DaggerRound(
             round=round_index,

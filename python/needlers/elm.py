@@ -289,6 +289,47 @@ class ELMRegressor:
             )
         return self._policy
 
+    def with_inputs_fixed(self, values: Mapping[str, float]) -> ELMRegressor:
+        """The same network with the named inputs held at ``values``: a model of the other inputs only.
+
+        The fixed inputs' terms of the hidden layer are constant, so they fold exactly into its biases
+        (after clipping to the training range when the model clips): the reduced model predicts what this
+        one predicts with those values. This is how a network that takes scene parameters runs in the
+        native step, which takes the effector and error only. Unknown names are refused.
+        """
+        arrays = self._require_fitted()
+        unknown = [name for name in values if name not in self.input_columns]
+        if unknown:
+            raise InvalidParameterError(
+                f"`values` names inputs the model does not take: {unknown}; "
+                f"its inputs are {self.input_columns}"
+            )
+        fixed = [i for i, name in enumerate(self.input_columns) if name in values]
+        kept = [i for i, name in enumerate(self.input_columns) if name not in values]
+        given = np.array([float(values[self.input_columns[i]]) for i in fixed])
+        if self.clip_inputs and "x_min" in arrays:
+            given = np.clip(given, arrays["x_min"][fixed], arrays["x_max"][fixed])
+        standard = (given - arrays["x_mean"][fixed]) / arrays["x_std"][fixed]
+        weights = arrays["input_weights"]
+        reduced = {key: value.copy() for key, value in arrays.items()}
+        reduced["biases"] = arrays["biases"] + weights[:, fixed] @ standard
+        reduced["input_weights"] = np.ascontiguousarray(weights[:, kept])
+        for key in ("x_mean", "x_std", "x_min", "x_max"):
+            if key in arrays:
+                reduced[key] = arrays[key][kept].copy()
+        model = ELMRegressor(
+            hidden=self.hidden,
+            activation=self.activation,  # type: ignore[arg-type]
+            ridge=self.ridge,
+            seed=self.seed,
+            clip_inputs=self.clip_inputs,
+        )
+        model.input_columns = [self.input_columns[i] for i in kept]
+        model.output_columns = list(self.output_columns)
+        model.metadata = dict(self.metadata)
+        model._set_arrays(reduced)
+        return model
+
     @property
     def n_inputs(self) -> int:
         return int(self._require_fitted()["input_weights"].shape[1])

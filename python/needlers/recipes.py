@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Collection
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -24,6 +25,8 @@ from typing import Any, Literal
 import polars as pl
 
 from needlers._arrays import flag, integer, shown
+from needlers.dataset.randomisation import with_scene_parameters
+from needlers.dataset.schema import INPUT_COLUMNS, SCENE_PARAMETER_NAMES
 from needlers.dataset.split import split_rows
 from needlers.elm import ACTIVATIONS, Activation, ELMRegressor
 from needlers.errors import InvalidParameterError
@@ -66,6 +69,10 @@ class Recipe:
     kinds: tuple[str, ...] | None = None
     # Share of the non-test trajectories that validates the candidates (used only with several of them).
     validation_fraction: float = 0.2
+    # The network's inputs: effector and error, optionally followed by scene parameter columns
+    # (``needlers.dataset.schema.SCENE_PARAMETER_NAMES``), read from the rows or, for a dataset that was
+    # not randomised, from its scene.
+    input_columns: tuple[str, ...] = INPUT_COLUMNS
 
     @property
     def candidates(self) -> list[tuple[int, float]]:
@@ -75,6 +82,10 @@ class Recipe:
         record = asdict(self)
         record["hidden"], record["ridge"] = list(self.hidden), list(self.ridge)
         record["kinds"] = None if self.kinds is None else list(self.kinds)
+        if self.input_columns == INPUT_COLUMNS:
+            del record["input_columns"]  # the default, as models made before the option recorded it
+        else:
+            record["input_columns"] = list(self.input_columns)
         return record
 
 
@@ -101,9 +112,10 @@ def resolve_recipe(
     activation: str | None = None,
     split_by: str | None = None,
     clip_inputs: bool | None = None,
+    scene_inputs: tuple[str, ...] | None = None,
 ) -> Recipe:
     """The preset ``preset`` with every given value pinned (a pinned ``hidden`` or ``ridge`` is no longer
-    searched)."""
+    searched); ``scene_inputs`` adds scene parameter columns to the network's inputs."""
     if not (isinstance(preset, str) and preset in PRESETS):
         raise InvalidParameterError(f"`preset` must be one of {list(PRESETS)}, got {shown(preset)}")
     recipe = PRESETS[preset]
@@ -125,6 +137,16 @@ def resolve_recipe(
         recipe = replace(recipe, split_by=split_by)  # type: ignore[arg-type]
     if clip_inputs is not None:
         recipe = replace(recipe, clip_inputs=flag("clip_inputs", clip_inputs))
+    if scene_inputs is not None:
+        names = list(scene_inputs) if isinstance(scene_inputs, (tuple, list)) else [scene_inputs]
+        unknown = [n for n in names if not (isinstance(n, str) and n in SCENE_PARAMETER_NAMES)]
+        if not isinstance(scene_inputs, (tuple, list)) or unknown or len(set(names)) != len(names):
+            raise InvalidParameterError(
+                f"`scene_inputs` must be distinct names among {list(SCENE_PARAMETER_NAMES)}, "
+                f"got {shown(scene_inputs)}"
+            )
+        ordered = tuple(n for n in SCENE_PARAMETER_NAMES if n in scene_inputs)
+        recipe = replace(recipe, input_columns=(*INPUT_COLUMNS, *ordered))
     return recipe
 
 
@@ -158,11 +180,17 @@ def check_settings(recipe: Any, *, seed: Any, test_fraction: Any) -> None:
 
 
 def split_data(
-    data: TrainingData, recipe: Recipe, *, seed: int, test_fraction: float
+    data: TrainingData,
+    recipe: Recipe,
+    *,
+    seed: int,
+    test_fraction: float,
+    test_trajectories: Collection[int] | None = None,
 ) -> tuple[pl.DataFrame, pl.DataFrame]:
-    """The recipe's rows (its trajectory kinds) split into ``(train, test)`` by its ``split_by``."""
+    """The recipe's rows (its trajectory kinds) split into ``(train, test)`` by its ``split_by``, or, with
+    ``test_trajectories``, into the other trajectories and those."""
     fraction = check_fraction("test_fraction", test_fraction)
-    frame = data.frame
+    frame = with_scene_parameters(data.frame, data.scene_toml, recipe.input_columns)
     if recipe.kinds is not None:
         frame = frame.filter(pl.col("trajectory_kind").is_in(list(recipe.kinds)))
         if frame.height == 0:
@@ -170,7 +198,11 @@ def split_data(
                 f"recipe {recipe.name!r} trains on {list(recipe.kinds)} trajectories; "
                 f"{str(data.folder)!r} has none"
             )
-    train_df, test_df = split_rows(frame, test_fraction=fraction, seed=seed, by=recipe.split_by)
+    if test_trajectories is None:
+        train_df, test_df = split_rows(frame, test_fraction=fraction, seed=seed, by=recipe.split_by)
+    else:
+        is_test = pl.col("trajectory_id").is_in([int(i) for i in test_trajectories])
+        train_df, test_df = frame.filter(~is_test), frame.filter(is_test)
     check_split(fraction, train_df, test_df)
     return train_df, test_df
 
@@ -185,7 +217,14 @@ def select(train_df: pl.DataFrame, recipe: Recipe, *, seed: int) -> Selection:
     check_split(fraction, fit_df, validation_df, what="validation")
     table = []
     for hidden, ridge in candidates:
-        model = fit_elm(fit_df, hidden=hidden, activation=recipe.activation, ridge=ridge, seed=seed)
+        model = fit_elm(
+            fit_df,
+            hidden=hidden,
+            activation=recipe.activation,
+            ridge=ridge,
+            seed=seed,
+            input_columns=recipe.input_columns,
+        )
         rmse = frame_rmse(model, validation_df).overall_mm
         table.append({"hidden": hidden, "ridge": ridge, "validation_rmse_mm": rmse})
     best = min(table, key=lambda row: (row["validation_rmse_mm"], row["hidden"]))
@@ -205,6 +244,7 @@ def fit_recipe(train_df: pl.DataFrame, recipe: Recipe, *, seed: int) -> tuple[EL
         ridge=selection.ridge,
         seed=seed,
         clip_inputs=recipe.clip_inputs,
+        input_columns=recipe.input_columns,
     )
     return model, selection
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -190,20 +191,24 @@ def fit_elm(
     ridge: float = 0.0,
     seed: int = 0,
     clip_inputs: bool = False,
+    input_columns: Sequence[str] = INPUT_COLUMNS,
 ) -> ELMRegressor:
-    """One least-squares fit of an ELM on the input and output columns of ``frame``."""
+    """One least-squares fit of an ELM on the ``input_columns`` (default: effector and error) and the
+    output columns of ``frame``."""
     model = ELMRegressor(
         hidden=hidden, activation=activation, ridge=ridge, seed=seed, clip_inputs=clip_inputs
     )
-    x = _columns(frame, INPUT_COLUMNS, "input")
+    inputs = tuple(input_columns)
+    x = _columns(frame, inputs, "input")
     y = _columns(frame, OUTPUT_COLUMNS, "output")
-    return model.fit(x, y, input_columns=INPUT_COLUMNS, output_columns=OUTPUT_COLUMNS)
+    return model.fit(x, y, input_columns=inputs, output_columns=OUTPUT_COLUMNS)
 
 
 def frame_rmse(model: ELMRegressor, frame: pl.DataFrame) -> AxisRmse:
-    """Command RMSE of ``model`` on the rows of ``frame``."""
+    """Command RMSE of ``model`` on the rows of ``frame`` (its inputs: the model's input columns)."""
+    inputs = tuple(model.input_columns)
     return command_rmse(
-        _columns(frame, OUTPUT_COLUMNS, "output"), model.predict(_columns(frame, INPUT_COLUMNS, "input"))
+        _columns(frame, OUTPUT_COLUMNS, "output"), model.predict(_columns(frame, inputs, "input"))
     )
 
 
