@@ -15,6 +15,7 @@ from needlers.cli.generate import generate
 from needlers.cli.press import press
 from needlers.cli.reproduce import reproduce
 from needlers.cli.simulate import simulate
+from needlers.cli.study import study
 from needlers.cli.train import train
 
 app = typer.Typer(
@@ -34,6 +35,7 @@ app.command(name="train")(train)
 app.command(name="evaluate")(evaluate)
 app.command(name="reproduce")(reproduce)
 app.command(name="convergence")(convergence)
+app.command(name="study")(study)
 
 
 def _show_version(value: bool) -> None:

@@ -1,0 +1,73 @@
+"""``needlers study``: the sensitivity study of the learned controller over a grid declared in TOML."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from needlers.cli._applies import refuse_unused
+from needlers.cli._errors import exit_on_error
+from needlers.study import DEFAULT_STUDY, QUICK_STUDY, CellOutcome, load_grid, run_study
+
+
+def _cell_line(outcome: CellOutcome) -> str:
+    results = outcome.results
+    tips = ", ".join(
+        f"{name} {results.get(f'{name}_tip_rmse_median_um', float('nan')):.0f} um "
+        f"({results.get(f'{name}_runs_completed')}/{results.get(f'{name}_runs_planned')})"
+        for name in ("straight", "curved")
+    )
+    state = "done" if outcome.computed else "kept"
+    return (
+        f"[{outcome.index}/{outcome.total}] {state}: {outcome.cell.label} [{', '.join(outcome.groups)}]: "
+        f"command {results.get('command_rmse_mm', float('nan')):.4f} mm, tip median {tips}"
+    )
+
+
+def study(
+    ctx: typer.Context,
+    study_file: Annotated[
+        Path | None,
+        typer.Argument(
+            metavar="[STUDY_FILE]",
+            help="Study TOML file (default: the shipped default study, needlers/studies/default.toml).",
+        ),
+    ] = None,
+    quick: Annotated[
+        bool,
+        typer.Option("--quick", help="The shipped quick study: small cells on the quick scene, minutes."),
+    ] = False,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Output folder (default: studies/default, or studies/quick with --quick)."),
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+) -> None:
+    """Train, score and roll out every cell of a study grid (network size, activation, target noise, data
+    size, DAgger rounds, tissue elasticity); writes study.parquet, study.md, sweeps.png and transfer.png.
+
+    Resumable: a finished cell is never recomputed, datasets and runs are kept between calls.
+    """
+    refuse_unused(ctx, {"study_file": "with --quick (it runs the shipped quick study)"} if quick else {})
+    console = Console()
+    with exit_on_error(aliases={"study_file": "STUDY_FILE"}):
+        grid = load_grid(QUICK_STUDY if quick else (study_file or DEFAULT_STUDY))
+        folder = out if out is not None else Path("studies") / ("quick" if quick else "default")
+        summary = run_study(
+            grid,
+            folder,
+            workers=workers,
+            on_stage=lambda message: console.print(message, highlight=False, markup=False),
+            on_cell=lambda outcome: console.print(_cell_line(outcome), highlight=False, markup=False),
+        )
+    console.print(
+        f"{summary.cells} cells ({summary.computed} computed, {summary.kept} kept) on {summary.datasets} "
+        f"datasets in {summary.wall_time_s:.1f} s; report in {summary.out / 'study.md'}",
+        highlight=False,
+    )
+    if summary.dataset_failures:
+        console.print(f"{summary.dataset_failures} dataset insertions failed (see the datasets' manifests)")
+        raise typer.Exit(code=1)
