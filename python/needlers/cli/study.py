@@ -32,7 +32,7 @@ def study(
     study_file: Annotated[
         Path | None,
         typer.Argument(
-            metavar="[STUDY_FILE]",
+            metavar="STUDY_FILE",
             help="Study TOML file (default: the shipped default study, needlers/studies/default.toml).",
         ),
     ] = None,

@@ -79,15 +79,15 @@ class Randomisation:
         """Ranges from ``{name: [low, high]}``; a bad name or range is refused naming ``where.name``."""
         if not isinstance(ranges, Mapping) or not ranges:
             raise InvalidParameterError(
-                f"`{where}` must be a table of parameter ranges {list(SCENE_PARAMETER_NAMES)}, got {ranges!r}"
+                f"`{where}` = {ranges!r}: expected a table of ranges of {list(SCENE_PARAMETER_NAMES)}"
             )
         checked: dict[str, tuple[float, float]] = {}
         for name, value in ranges.items():
             key = f"{where}.{name}"
             if name not in SCENE_PARAMETER_NAMES:
                 raise InvalidParameterError(
-                    f"`{key}` is not a randomisable scene parameter; expected one of "
-                    f"{list(SCENE_PARAMETER_NAMES)}"
+                    f"`{key}` = {value!r}: expected a randomisable scene parameter among "
+                    f"{list(SCENE_PARAMETER_NAMES)} (unknown key)"
                 )
             if (
                 not isinstance(value, (list, tuple))
@@ -95,14 +95,14 @@ class Randomisation:
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
             ):
                 raise InvalidParameterError(
-                    f"`{key}` must be a range [low, high] of two numbers, got {value!r}"
+                    f"`{key}` = {value!r}: expected a range [low, high] of two numbers"
                 )
             low, high = float(value[0]), float(value[1])
             lowest, highest = PARAMETER_LIMITS[name]
             if not (math.isfinite(low) and math.isfinite(high) and lowest < low <= high < highest):
                 raise InvalidParameterError(
-                    f"`{key}` must be a finite range [low, high] with {lowest:g} < low <= high < "
-                    f"{highest:g}, got {value!r}"
+                    f"`{key}` = {value!r}: expected a finite range [low, high] with "
+                    f"{lowest:g} < low <= high < {highest:g}"
                 )
             checked[name] = (low, high)
         order = {name: i for i, name in enumerate(SCENE_PARAMETER_NAMES)}
