@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 import pytest
+from typer.testing import CliRunner
 
+from needlers.cli import app
 from needlers.dagger import train_with_dagger
 from needlers.dataset import generate, load_manifest, read_dataset, validate
 from needlers.dataset.manifest import Configuration
@@ -30,6 +32,7 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 RANGES = {"tissue_young_pa": [5000.0, 40000.0], "needle_young_pa": [1.5e11, 2.5e11]}
+runner = CliRunner()
 MODELS = Path(__file__).resolve().parents[1] / "python" / "needlers" / "models"
 
 
@@ -158,3 +161,29 @@ def test_scene_inputs_of_a_plain_dataset_come_from_its_scene(tmp_path: Path) -> 
     model = train_recipe(folder, recipe, test_fraction=0.25).model
     assert model.input_columns[-1] == "tissue_poisson"
     assert isinstance(model, ELMRegressor)
+
+
+def test_the_command_line_generates_a_randomised_dataset_and_trains_on_its_values(tmp_path: Path) -> None:
+    scene = tmp_path / "quick.toml"
+    scene.write_text(QUICK_SCENE, encoding="utf-8")
+    folder, model = tmp_path / "varied", tmp_path / "model"
+    common = ["generate", "--out", str(folder), "--scene", str(scene), "--grid", "2x2", "--depth-mm", "5"]
+    result = runner.invoke(app, [*common, "--workers", "1", "--randomise", "tissue_young_pa=5000:20000"])
+    assert result.exit_code == 0, result.output
+    rows = read_dataset(folder)
+    assert rows["tissue_young_pa"].n_unique() == 4
+    assert rows["tissue_young_pa"].is_between(5000.0, 20000.0).all()
+    args = ["train", str(folder), "--out", str(model), "--hidden", "8", "--test-fraction", "0.5"]
+    result = runner.invoke(app, [*args, "--split", "trajectory", "--scene-input", "tissue_young_pa"])
+    assert result.exit_code == 0, result.output
+    assert ELMRegressor.load(model).input_columns[-1] == "tissue_young_pa"
+
+    for bad, shown in (
+        ("tissue_young=1:2", "`tissue_young` = [1.0, 2.0]: expected a randomisable scene parameter"),
+        ("tissue_young_pa=4e4:5e3", "`tissue_young_pa` = [40000.0, 5000.0]: expected a finite range"),
+        ("tissue_young_pa=5e3", "expected NAME=LOW:HIGH"),
+    ):
+        result = runner.invoke(app, [*common, "--randomise", bad])
+        assert result.exit_code == 2 and "--randomise" in result.stderr and shown in result.stderr
+    result = runner.invoke(app, [*args, "--scene-input", "needle_young"])
+    assert result.exit_code == 2 and "--scene-input" in result.stderr and "needle_young" in result.stderr

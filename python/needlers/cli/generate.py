@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated
 
@@ -11,7 +12,38 @@ from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP, parse_grid
 from needlers.dataset.generate import dataset_folder, default_trajectories, resolve_scene_toml
 from needlers.dataset.generate import generate as run_generate
+from needlers.dataset.randomisation import Randomisation
+from needlers.dataset.schema import SCENE_PARAMETER_NAMES
+from needlers.errors import InvalidParameterError
 from needlers.simulation import read_scene_file
+
+_RANGE = re.compile(r"^\s*([A-Za-z_]+)\s*=\s*([^:]+):([^:]+)$")
+
+
+def _randomisation(ranges: list[str]) -> Randomisation | None:
+    """``NAME=LOW:HIGH`` entries as a :class:`Randomisation` (none: ``None``)."""
+    if not ranges:
+        return None
+    parsed: dict[str, list[float]] = {}
+    for text in ranges:
+        match = _RANGE.match(text)
+        try:
+            if match is None:
+                raise ValueError
+            low, high = float(match[2]), float(match[3])
+        except ValueError:
+            raise typer.BadParameter(
+                f"expected NAME=LOW:HIGH with NAME among {list(SCENE_PARAMETER_NAMES)} "
+                f"(e.g. tissue_young_pa=5000:40000), got {text!r}",
+                param_hint="--randomise",
+            ) from None
+        if match[1] in parsed:
+            raise typer.BadParameter(f"{match[1]} is given twice, in {text!r}", param_hint="--randomise")
+        parsed[match[1]] = [low, high]
+    try:
+        return Randomisation.from_mapping(parsed, where="")
+    except InvalidParameterError as error:
+        raise typer.BadParameter(str(error), param_hint="--randomise") from None
 
 
 def generate(
@@ -38,9 +70,18 @@ def generate(
     depth_mm: Annotated[
         float | None, typer.Option(help="Endpoint depth in mm (default: the scene's, 110).")
     ] = None,
+    randomise: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=LOW:HIGH",
+            help="Draw a scene parameter per trajectory from [LOW, HIGH] (repeatable; NAME among "
+            f"{', '.join(SCENE_PARAMETER_NAMES)}); recorded in the shards and the manifest.",
+        ),
+    ] = None,
 ) -> None:
     """Simulate straight insertions to a grid of endpoints and store one row per control step."""
     counts = parse_grid(grid, "--grid")
+    randomisation = _randomisation(randomise or [])
     with exit_on_error():
         scene_text = read_scene_file(scene) if scene is not None else None
         trajectories = None
@@ -58,6 +99,7 @@ def generate(
             scene_toml=scene_text,
             workers=workers,
             overwrite=overwrite,
+            randomisation=randomisation,
         )
     if summary.failures:
         raise typer.Exit(code=1)

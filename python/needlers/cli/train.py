@@ -14,6 +14,7 @@ from needlers.cli._applies import refuse_unused
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP
 from needlers.dagger import DaggerRound, train_with_dagger
+from needlers.dataset.schema import SCENE_PARAMETER_NAMES
 from needlers.dataset.split import SplitBy
 from needlers.elm import Activation
 from needlers.recipes import PresetName, resolve_recipe, train_recipe
@@ -130,6 +131,15 @@ def train(
         Path | None,
         typer.Option(help=f"DAgger rollouts: {SCENE_HELP} Must be the dataset's scene (the default)."),
     ] = None,
+    scene_inputs: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--scene-input",
+            metavar="NAME",
+            help="A scene parameter as a further network input (repeatable: "
+            f"{', '.join(SCENE_PARAMETER_NAMES)}): a randomised dataset's column, else the scene's value.",
+        ),
+    ] = None,
 ) -> None:
     """Train the ELM command predictor and report train/test RMSE per axis."""
     if dagger_rounds == 0:
@@ -159,6 +169,7 @@ def train(
             activation=activation,
             split_by=split,
             clip_inputs=clip_inputs,
+            scene_inputs=tuple(scene_inputs) if scene_inputs else None,
         )
         if dagger_rounds == 0:
             result = train_recipe(dataset_folder, recipe, seed=seed, test_fraction=test_fraction)

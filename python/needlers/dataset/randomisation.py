@@ -76,14 +76,15 @@ class Randomisation:
 
     @classmethod
     def from_mapping(cls, ranges: Mapping[str, Any], *, where: str = "randomisation") -> Randomisation:
-        """Ranges from ``{name: [low, high]}``; a bad name or range is refused naming ``where.name``."""
+        """Ranges from ``{name: [low, high]}``; a bad name or range is refused naming ``where.name`` (the
+        name alone when ``where`` is empty)."""
         if not isinstance(ranges, Mapping) or not ranges:
             raise InvalidParameterError(
                 f"`{where}` = {ranges!r}: expected a table of ranges of {list(SCENE_PARAMETER_NAMES)}"
             )
         checked: dict[str, tuple[float, float]] = {}
         for name, value in ranges.items():
-            key = f"{where}.{name}"
+            key = f"{where}.{name}" if where else str(name)
             if name not in SCENE_PARAMETER_NAMES:
                 raise InvalidParameterError(
                     f"`{key}` = {value!r}: expected a randomisable scene parameter among "
