@@ -16,6 +16,7 @@ from needlers.dagger import train_with_dagger
 from needlers.dataset import generate, load_manifest, read_dataset, validate
 from needlers.dataset.manifest import Configuration
 from needlers.dataset.randomisation import Randomisation, scene_values, scene_with
+from needlers.dataset.schema import conform, schema_problems
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.pipeline import QUICK_SCENE
@@ -187,3 +188,21 @@ def test_the_command_line_generates_a_randomised_dataset_and_trains_on_its_value
         assert result.exit_code == 2 and "--randomise" in result.stderr and shown in result.stderr
     result = runner.invoke(app, [*args, "--scene-input", "needle_young"])
     assert result.exit_code == 2 and "--scene-input" in result.stderr and "needle_young" in result.stderr
+
+
+def test_the_schema_takes_parameter_columns_after_the_documented_ones_only() -> None:
+    rows = fake_runner(small_set()[0], scene_toml=None, noise_m=0.0, seed=0)
+    with_young = rows.with_columns(pl.lit(1e4).alias("tissue_young_pa"))
+    assert schema_problems(with_young.schema) == []
+    both = with_young.with_columns(pl.lit(2e11).alias("needle_young_pa"))
+    assert schema_problems(both.schema) == []
+    swapped = both.select(*rows.columns, "needle_young_pa", "tissue_young_pa")
+    assert schema_problems(swapped.schema) == ["columns are not in the documented order"]
+    assert conform(swapped).columns[-2:] == ["tissue_young_pa", "needle_young_pa"]
+    as_integer = rows.with_columns(pl.lit(1, dtype=pl.Int32).alias("tissue_young_pa"))
+    assert any("tissue_young_pa" in p for p in schema_problems(as_integer.schema))
+    assert "unexpected columns ['tissue_modulus']" in schema_problems(
+        rows.with_columns(pl.lit(1.0).alias("tissue_modulus")).schema
+    )
+    with pytest.raises(InvalidParameterError, match="`randomisation` must be a Randomisation"):
+        generate("x", randomisation={"tissue_young_pa": [1.0, 2.0]})  # type: ignore[arg-type]

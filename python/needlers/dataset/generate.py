@@ -326,6 +326,11 @@ def generate(
     """
     started = time.perf_counter()
     _check_settings(noise_m, seed, workers, overwrite, progress)
+    if randomisation is not None and not isinstance(randomisation, Randomisation):
+        raise InvalidParameterError(
+            "`randomisation` must be a Randomisation (Randomisation.from_mapping) or None, "
+            f"got {shown(randomisation)}"
+        )
     folder = dataset_folder(name_or_folder)
     scene_text = resolve_scene_toml(scene_toml)
     chosen = _check_trajectories(default_trajectories(scene_text) if trajectories is None else trajectories)
