@@ -99,8 +99,13 @@ _GROUP_TITLES = {
 
 def summary_markdown(table: pl.DataFrame, grid: StudyGrid) -> str:
     b = grid.baseline
+    cells = table.unique("cell") if table.height else table
+    cell_time_s = float(cells["wall_time_s"].sum()) if cells.height else 0.0
     lines = [
-        f"# Sensitivity study `{grid.source}`",
+        f"# Sensitivity study `{Path(grid.source).name}`",
+        "",
+        f"{cells.height} cells; their own wall times (training, scoring, rollouts; the datasets not "
+        f"included) add up to {cell_time_s:.0f} s.",
         "",
         f"Baseline: {b.hidden} {b.activation} neurons, ridge {b.ridge:g}, inputs clipped: {b.clip_inputs}, "
         f"target noise {b.noise_mm:g} mm, {b.trajectories} training trajectories, {b.dagger_rounds} DAgger "
