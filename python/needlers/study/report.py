@@ -168,10 +168,11 @@ def _sweeps_figure(table: pl.DataFrame) -> Figure:
         for ax in (top, bottom):
             if axis == "activation":
                 ax.set_xticks(positions, rows[axis].to_list())
-            elif log:
-                ax.set_xscale("log")
+            else:
+                if log:
+                    ax.set_xscale("log")
+                    ax.minorticks_off()
                 ax.set_xticks(positions, [f"{v:g}" for v in positions])
-                ax.minorticks_off()
             ax.grid(True, alpha=0.3)
             ax.set_xlabel(label)
         top.set_ylabel("closed-loop tip RMSE (um)")
@@ -206,7 +207,9 @@ def _transfer_figure(table: pl.DataFrame) -> Figure | None:
         shown = np.where(np.isfinite(values), values, np.nan)
         image = ax.imshow(shown, cmap="viridis", aspect="auto")
         for (i, j), value in np.ndenumerate(values):
-            ax.text(j, i, _um(float(value)), ha="center", va="center", color="white", fontsize="small")
+            bright = np.isfinite(value) and float(image.norm(value)) > 0.6
+            colour = "black" if bright else "white"
+            ax.text(j, i, _um(float(value)), ha="center", va="center", color=colour, fontsize="small")
         ax.set_xticks(range(len(tests)), [f"{t:g}" for t in tests])
         ax.set_yticks(range(len(labels)), labels)
         ax.set_xlabel("test Young's modulus (kPa)")
