@@ -10,6 +10,7 @@ from rich.console import Console
 
 from needlers.cli._applies import refuse_unused
 from needlers.cli._errors import exit_on_error
+from needlers.cli.evaluate import progress_bar
 from needlers.study import DEFAULT_STUDY, QUICK_STUDY, CellOutcome, load_grid, run_study
 
 
@@ -53,7 +54,16 @@ def study(
     """
     refuse_unused(ctx, {"study_file": "with --quick (it runs the shipped quick study)"} if quick else {})
     console = Console()
-    with exit_on_error(aliases={"study_file": "STUDY_FILE"}):
+    # The closed-loop runs of the cell being computed, under the lines of the finished ones; shown from the
+    # first run (a study whose cells are all kept has none).
+    progress, update_bar = progress_bar(console)
+
+    def on_run(done: int, total: int) -> None:
+        if not progress.live.is_started:
+            progress.start()
+        update_bar(done, total)
+
+    with exit_on_error(cleanup=progress.stop, aliases={"study_file": "STUDY_FILE"}):
         grid = load_grid(QUICK_STUDY if quick else (study_file or DEFAULT_STUDY))
         folder = out if out is not None else Path("studies") / ("quick" if quick else "default")
         summary = run_study(
@@ -62,7 +72,9 @@ def study(
             workers=workers,
             on_stage=lambda message: console.print(message, highlight=False, markup=False),
             on_cell=lambda outcome: console.print(_cell_line(outcome), highlight=False, markup=False),
+            on_run=on_run,
         )
+    progress.stop()
     console.print(
         f"{summary.cells} cells ({summary.computed} computed, {summary.kept} kept) on {summary.datasets} "
         f"datasets in {summary.wall_time_s:.1f} s; report in {summary.out / 'study.md'}",

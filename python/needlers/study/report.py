@@ -132,10 +132,12 @@ def summary_markdown(table: pl.DataFrame, grid: StudyGrid) -> str:
     return "\n".join(lines)
 
 
-def _sweeps_figure(table: pl.DataFrame) -> Figure:
+def _sweeps_figure(table: pl.DataFrame) -> Figure | None:
     panels = [p for p in _SWEEP_PANELS if table.filter(pl.col("group") == p[0]).height]
-    figure = Figure(figsize=(4.0 * max(len(panels), 1), 6.5), layout="constrained")
-    axes = figure.subplots(2, max(len(panels), 1), squeeze=False)
+    if not panels:
+        return None
+    figure = Figure(figsize=(4.0 * len(panels), 6.5), layout="constrained")
+    axes = figure.subplots(2, len(panels), squeeze=False)
     for column, (axis, label, log) in enumerate(panels):
         rows = table.filter(pl.col("group") == axis).sort(axis)
         positions = np.arange(rows.height) if axis == "activation" else rows[axis].to_numpy().astype(float)
@@ -224,13 +226,14 @@ def _row_values(rows: pl.DataFrame, tests: Sequence[float], set_name: str) -> li
 
 
 def write_report(table: pl.DataFrame, folder: Path, grid: StudyGrid) -> None:
-    """Write the table, the markdown summary and the figures into ``folder``."""
+    """Write the table and the markdown summary into ``folder``, and the figures that have something to
+    show: ``sweeps.png`` with a ``[sweeps]`` section, ``transfer.png`` with a ``[tissue]`` one."""
     _replace(folder / TABLE_NAME, table.write_parquet)
     text = summary_markdown(table, grid)
     _replace(folder / SUMMARY_NAME, lambda path: path.write_text(text + "\n", encoding="utf-8"))
-    if table.height:
-        figure = _sweeps_figure(table)
-        _replace(folder / SWEEPS_PLOT, lambda path: figure.savefig(path, dpi=110, format="png"))
+    sweeps = _sweeps_figure(table) if table.height else None
+    if sweeps is not None:
+        _replace(folder / SWEEPS_PLOT, lambda path: sweeps.savefig(path, dpi=110, format="png"))
     transfer = _transfer_figure(table) if table.height else None
     if transfer is not None:
         _replace(folder / TRANSFER_PLOT, lambda path: transfer.savefig(path, dpi=110, format="png"))
