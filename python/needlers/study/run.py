@@ -164,13 +164,14 @@ class _Study:
         )
         return replace(recipe, name="study", kinds=None)
 
-    def model(self, cell: Cell) -> tuple[Path, bool]:
-        """The cell's model, trained now or kept from an earlier call; and whether it was trained now."""
+    def model(self, cell: Cell) -> tuple[Path, int]:
+        """The cell's model, trained now or kept from an earlier call, and how many trajectories it was
+        trained on (fewer than asked when some of its dataset's insertions failed)."""
         folder = self.out / MODELS_DIR / cell.model_key
         path = folder / "model"
         mark = _read_json(folder / _TRAINED_MARK)
         if mark is not None and mark.get("training") == cell.training_record():
-            return path, False
+            return path, len(mark.get("trajectories") or [])
         data = load_training_data(self.dataset_folder(cell.train))
         present = set(int(i) for i in data.frame["trajectory_id"].unique())
         trained_on = _evenly(sorted(present - set(self.held_out)), cell.point.trajectories)
@@ -205,7 +206,7 @@ class _Study:
                 "train_time_s": time.perf_counter() - started,
             },
         )
-        return path, True
+        return path, len(trained_on)
 
     def command_rmse_mm(self, cell: Cell, model: ELMRegressor) -> float:
         """The model's command RMSE on the held-out trajectories of the test scene's dataset."""
@@ -257,11 +258,11 @@ class _Study:
 
     def run_cell(self, cell: Cell) -> dict[str, Any]:
         started = time.perf_counter()
-        model_path, _ = self.model(cell)
+        model_path, trained_on = self.model(cell)
         model = ELMRegressor.load(model_path)
         command = self.command_rmse_mm(cell, model)
         summary = self.closed_loop(cell, model_path)
-        results: dict[str, Any] = {"command_rmse_mm": command}
+        results: dict[str, Any] = {"trajectories_trained": trained_on, "command_rmse_mm": command}
         results.update(_closed_loop_results(cell, summary))
         results["wall_time_s"] = time.perf_counter() - started
         return results
