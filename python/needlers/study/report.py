@@ -3,7 +3,8 @@
 One table row per (group, cell): a cell asked for by several sections (the baseline in every sweep) has a
 row in each. Closed-loop tip RMSE is summarised by its median and quartiles over a cell's planned runs, a
 run that failed or never punctured counting as +inf (so it counts against the network and is never
-dropped), beside the completion counts and the mean and standard deviation over the completed runs.
+dropped), beside the completion counts and the mean and standard deviation over the completed runs that
+punctured.
 """
 
 from __future__ import annotations

@@ -278,7 +278,7 @@ def _quantiles(values: np.ndarray[Any, Any]) -> tuple[float, float, float]:
 
 def _closed_loop_results(cell: Cell, summary: EvaluationSummary | None) -> dict[str, Any]:
     """Per set: runs planned and completed, tip RMSE quartiles (a failed or never punctured run counts as
-    +inf), mean and std over completed runs; the network's median command time."""
+    +inf), mean and std over the completed runs that punctured; the network's median command time."""
     settings = cell.settings
     planned = {
         "straight": settings.closed_loop_straight[0] * settings.closed_loop_straight[1],
