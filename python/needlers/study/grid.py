@@ -68,7 +68,7 @@ class TrainingPoint:
     ridge: float = 0.01
     clip_inputs: bool = True
     noise_mm: float = 0.25
-    trajectories: int = 94
+    trajectories: int = 95
     dagger_rounds: int = 0
 
 
