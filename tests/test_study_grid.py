@@ -36,6 +36,12 @@ def test_the_shipped_studies_parse_into_their_cells() -> None:
     assert quick.settings.scene == "quick" and len(expand(quick)) == 13
 
 
+def test_the_baseline_trains_on_every_trajectory_not_held_out_unless_told() -> None:
+    assert parse_grid('[study]\nscene = "quick"\n').baseline.trajectories == 5  # 6 less 1 held out
+    assert parse_grid("").baseline.trajectories == 95  # the default scene: 105 less 10
+    assert parse_grid(MINIMAL).baseline.trajectories == 4
+
+
 def test_keys_follow_the_whole_configuration() -> None:
     base = expand(parse_grid(MINIMAL))[0][0]
     other_seed = expand(parse_grid(MINIMAL.replace('"quick"', '"quick"\nseed = 1')))[0][0]

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import polars as pl
+
 from needlers.dataset.randomisation import Randomisation
+from needlers.dataset.split import split_rows
 from needlers.elm import ACTIVATIONS
 from needlers.errors import ConfigError, InvalidParameterError
 from needlers.pipeline import QUICK_SCENE
@@ -31,6 +34,7 @@ __all__ = [
     "Settings",
     "StudyGrid",
     "TrainingPoint",
+    "held_out_ids",
     "load_grid",
     "parse_grid",
 ]
@@ -68,6 +72,7 @@ class TrainingPoint:
     ridge: float = 0.01
     clip_inputs: bool = True
     noise_mm: float = 0.25
+    # A file without baseline.trajectories gets all that the held-out ones leave (95 of the default's 105).
     trajectories: int = 95
     dagger_rounds: int = 0
 
@@ -295,24 +300,34 @@ def parse_grid(text: str, *, source: str = "study file") -> StudyGrid:
         randomisation=randomisation,
         range_inputs=inputs,
     )
-    _check_trajectory_counts(checker, grid)
-    return grid
+    return _fit_trajectory_counts(checker, grid, given="trajectories" in document.get("baseline", {}))
 
 
-def _check_trajectory_counts(checker: _Checker, grid: StudyGrid) -> None:
-    """Training sizes must fit in the trajectories the held-out ones leave."""
+def held_out_ids(trajectory_ids: Sequence[int], fraction: float, seed: int) -> tuple[int, ...]:
+    """The trajectories a study holds out of every dataset (the same ids in all, as they share a grid)."""
+    ids = pl.DataFrame({"trajectory_id": sorted(int(i) for i in trajectory_ids)})
+    _, test = split_rows(ids, test_fraction=fraction, seed=seed, by="trajectory")
+    return tuple(int(i) for i in test["trajectory_id"])
+
+
+def _fit_trajectory_counts(checker: _Checker, grid: StudyGrid, *, given: bool) -> StudyGrid:
+    """Training sizes must fit in the trajectories the held-out ones leave; the baseline's, when the file
+    does not give it, is all of them."""
     from needlers.scenes import resolve_scene
 
     counts = resolve_scene(grid.scene_toml).trajectory.grid_counts
     total = int(counts[0]) * int(counts[1])
-    held_out = round(grid.settings.held_out_fraction * total)
-    if not 0 < held_out < total:
+    try:
+        held_out = len(held_out_ids(range(total), grid.settings.held_out_fraction, grid.settings.seed))
+    except InvalidParameterError:
         raise checker.fail(
             "study.held_out_fraction",
             grid.settings.held_out_fraction,
             f"a share of the scene's {total} trajectories that holds out at least one and leaves one",
-        )
+        ) from None
     available = total - held_out
+    if not given:
+        grid = replace(grid, baseline=replace(grid.baseline, trajectories=available))
     sizes = [("baseline.trajectories", grid.baseline.trajectories)]
     sizes += [(f"sweeps.trajectories[{i}]", v) for i, v in enumerate(grid.sweeps.get("trajectories", ()))]
     for key, value in sizes:
@@ -322,6 +337,7 @@ def _check_trajectory_counts(checker: _Checker, grid: StudyGrid) -> None:
                 value,
                 f"at most {available} (the scene's {counts[0]} x {counts[1]} grid less {held_out} held out)",
             )
+    return grid
 
 
 def load_grid(path: str | Path) -> StudyGrid:

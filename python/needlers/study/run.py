@@ -31,18 +31,17 @@ import polars as pl
 from needlers.dagger import train_with_dagger
 from needlers.dataset.generate import default_trajectories, generate
 from needlers.dataset.randomisation import scene_values, with_scene_parameters
-from needlers.dataset.split import split_rows
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError, SceneMismatchWarning
 from needlers.evaluate import SETS, EvaluationSummary, evaluate
 from needlers.recipes import Recipe, resolve_recipe
 from needlers.scenes import resolve_scene
 from needlers.study.cells import FORMAT, Cell, DatasetSpec, expand
-from needlers.study.grid import StudyGrid
+from needlers.study.grid import StudyGrid, held_out_ids
 from needlers.study.report import write_report
 from needlers.training import TrainingData, frame_rmse, load_training_data
 
-__all__ = ["CellOutcome", "StudySummary", "held_out_ids", "run_study"]
+__all__ = ["CellOutcome", "StudySummary", "run_study"]
 
 CELLS_DIR, DATASETS_DIR, MODELS_DIR, EVALUATIONS_DIR = "cells", "datasets", "models", "evaluations"
 _TRAINED_MARK = "trained.json"
@@ -91,13 +90,6 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return record if isinstance(record, dict) else None
-
-
-def held_out_ids(trajectory_ids: Sequence[int], fraction: float, seed: int) -> tuple[int, ...]:
-    """The trajectories a study holds out of every dataset (the same ids in all, as they share a grid)."""
-    ids = pl.DataFrame({"trajectory_id": sorted(int(i) for i in trajectory_ids)})
-    _, test = split_rows(ids, test_fraction=fraction, seed=seed, by="trajectory")
-    return tuple(int(i) for i in test["trajectory_id"])
 
 
 def _evenly(ids: Sequence[int], count: int) -> list[int]:
