@@ -64,7 +64,6 @@ def test_a_tiny_study_runs_and_a_rerun_recomputes_nothing(
     for row in table.to_dicts():
         assert math.isfinite(row["command_rmse_mm"]) and row["command_rmse_mm"] > 0.0
         assert row["trajectories_trained"] == 5
-        assert 0.0 < row["teacher_tip_rmse_median_um"] < 1e4
         assert (row["straight_runs_planned"], row["curved_runs_planned"]) == (1, 2)
         assert 0 <= row["curved_runs_completed"] <= 2
         # A run that did not complete counts as +inf in the quartiles, never dropped.

@@ -67,18 +67,12 @@ def _tip(row: dict[str, Any], set_name: str) -> str:
 
 
 def _markdown_table(rows: Sequence[dict[str, Any]], varied: Sequence[str]) -> list[str]:
-    head = [
-        *varied,
-        "command RMSE (mm)",
-        *(f"{s} tip RMSE um: median [q25, q75] (done)" for s in SETS),
-        "teacher tip RMSE um (held out, noisy)",
-    ]
+    head = [*varied, "command RMSE (mm)", *(f"{s} tip RMSE um: median [q25, q75] (done)" for s in SETS)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in rows:
         cells = [_value(row[c]) for c in varied]
         cells.append(f"{row['command_rmse_mm']:.4f}")
         cells += [_tip(row, s) for s in SETS]
-        cells.append(_um(row.get("teacher_tip_rmse_median_um")))
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -119,8 +113,7 @@ def summary_markdown(table: pl.DataFrame, grid: StudyGrid) -> str:
         f"rounds, scene `{grid.settings.scene}`. Each section varies what its columns show. Command RMSE: "
         "on the held-out trajectories of the test scene's dataset. Tip RMSE: closed-loop runs on the test "
         "scene, a failed or never punctured run counted as +inf (`failed`); `done`: runs completed of "
-        "those planned. Teacher: the inverse controller's median tip RMSE on the same held-out trajectories, "
-        "in the test scene's dataset (its noisy insertions, the cell's target noise).",
+        "those planned.",
         "",
     ]
     for group, (title, varied) in _GROUP_TITLES.items():

@@ -34,7 +34,6 @@ from needlers.dataset.randomisation import scene_values, with_scene_parameters
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError, SceneMismatchWarning
 from needlers.evaluate import SETS, EvaluationSummary, evaluate
-from needlers.metrics import trajectory_metrics
 from needlers.recipes import Recipe, resolve_recipe
 from needlers.scenes import resolve_scene
 from needlers.study.cells import FORMAT, Cell, DatasetSpec, expand
@@ -201,20 +200,14 @@ class _Study:
         )
         return path, len(trained_on)
 
-    def held_out_scores(self, cell: Cell, model: ELMRegressor) -> dict[str, float]:
-        """On the held-out trajectories of the test scene's dataset: the model's command RMSE against the
-        teacher's commands, and the teacher's own median tip RMSE there (its noisy insertions: how well the
-        scene can be tracked at that noise)."""
+    def command_rmse_mm(self, cell: Cell, model: ELMRegressor) -> float:
+        """The model's command RMSE on the held-out trajectories of the test scene's dataset."""
         data = load_training_data(self.dataset_folder(cell.test))
         rows = data.frame.filter(pl.col("trajectory_id").is_in(list(self.held_out)))
         if rows.height == 0:
-            return {"command_rmse_mm": float("nan"), "teacher_tip_rmse_median_um": float("nan")}
+            return float("nan")
         rows = with_scene_parameters(rows, data.scene_toml, tuple(model.input_columns))
-        teacher = trajectory_metrics(rows)["tip_rmse_um"].to_numpy()
-        return {
-            "command_rmse_mm": frame_rmse(model, rows).overall_mm,
-            "teacher_tip_rmse_median_um": _quantiles(np.where(np.isfinite(teacher), teacher, np.inf))[1],
-        }
+        return frame_rmse(model, rows).overall_mm
 
     def closed_loop(self, cell: Cell, model_path: Path) -> EvaluationSummary | None:
         """The cell's rollouts on its test scene (None when every one failed)."""
@@ -259,9 +252,9 @@ class _Study:
         started = time.perf_counter()
         model_path, trained_on = self.model(cell)
         model = ELMRegressor.load(model_path)
-        scores = self.held_out_scores(cell, model)
+        command = self.command_rmse_mm(cell, model)
         summary = self.closed_loop(cell, model_path)
-        results: dict[str, Any] = {"trajectories_trained": trained_on, **scores}
+        results: dict[str, Any] = {"trajectories_trained": trained_on, "command_rmse_mm": command}
         results.update(_closed_loop_results(cell, summary))
         results["wall_time_s"] = time.perf_counter() - started
         return results
