@@ -1,5 +1,5 @@
 """A tiny study end to end on the quick scene: three cells, then a rerun that recomputes none of them, then
-a lost cell record recomputed from its kept model."""
+a lost cell record recomputed from its kept model; and the command line's report of each cell."""
 
 from __future__ import annotations
 
@@ -9,9 +9,13 @@ from typing import Any
 
 import polars as pl
 import pytest
+from typer.testing import CliRunner
 
+from needlers.cli import app
 from needlers.study import CellOutcome, parse_grid, run_study
 from needlers.study import run as study_run
+
+runner = CliRunner()
 
 TINY_STUDY = """
 [study]
@@ -104,3 +108,19 @@ def test_a_tiny_study_runs_and_a_rerun_recomputes_nothing(
         return {k: v for k, v in results.items() if k != "wall_time_s"}
 
     assert measured(resumed[1].results) == measured(outcomes[1].results)
+
+
+def test_the_command_line_reports_each_cell_and_keeps_them_on_a_rerun(tmp_path: Path) -> None:
+    file = tmp_path / "tiny.toml"
+    file.write_text(TINY_STUDY.replace("hidden = [5, 10]", "hidden = [10]"), encoding="utf-8")
+    args = ["study", str(file), "--out", str(tmp_path / "out"), "--workers", "1"]
+    first = runner.invoke(app, args)
+    assert first.exit_code == 0, first.output
+    assert "[1/2] done:" in first.output and "[2/2] done:" in first.output
+    assert "2 cells (2 computed, 0 kept) on 2 datasets" in first.output
+    again = runner.invoke(app, args)
+    assert again.exit_code == 0, again.output
+    assert "[1/2] kept:" in again.output and "[2/2] kept:" in again.output
+    assert "2 cells (0 computed, 2 kept)" in again.output
+    bad = runner.invoke(app, [*args[:-1], "0"])
+    assert bad.exit_code == 2 and "--workers" in bad.stderr and "0" in bad.stderr
