@@ -216,14 +216,13 @@ class _Study:
         if cell.scene_inputs:
             # The network's scene inputs are the test scene's values, folded into it for the native step.
             full = ELMRegressor.load(model_path)
-            fixed = full.with_inputs_fixed(scene_values(cell.test.scene_toml, cell.scene_inputs))
+            values = scene_values(cell.test.scene_toml, cell.scene_inputs)
             steered = folder / "model-on-test-scene"
-            meta = full.metadata
-            fixed.save(
+            full.with_inputs_fixed(values).save(
                 steered,
-                scene=meta.get("scene"),
-                dataset=meta.get("dataset"),
-                extra={"inputs_fixed": scene_values(cell.test.scene_toml, cell.scene_inputs)},
+                scene=full.metadata.get("scene"),
+                dataset=full.metadata.get("dataset"),
+                extra={"inputs_fixed": values},
             )
         straight = self.grid.settings.closed_loop_straight
         curves = self.grid.settings.closed_loop_curves
