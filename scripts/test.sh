@@ -16,7 +16,9 @@ run python -m pip install --quiet --upgrade pip
 run python -m pip install --verbose -e ".[test]"
 run cargo fmt --all --check
 run cargo clippy --workspace --all-targets -- -D warnings
-run cargo test --workspace
+# Release profile: the tests reuse the dependencies the package build above compiled (a dev build would
+# compile faer, clarabel and nalgebra a second time).
+run cargo test --workspace --release
 run ruff check python tests
 run ruff format --check python tests
 run mypy

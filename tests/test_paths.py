@@ -172,6 +172,9 @@ def test_bad_files_are_refused_naming_the_file_and_what_was_expected(tmp_path: P
     }
     (tmp_path / "t.csv").write_text("x,y,z\n0,0,0\n1,a,2\n")
     cases["text"] = (tmp_path / "t.csv", r"columns \['x', 'y', 'z'\] must be numbers \(mm\)")
+    # A boolean column would cast to 0/1 mm.
+    pl.DataFrame({"x": [False, True], "y": [0.0, 1.0], "z": [0.0, 2.0]}).write_parquet(tmp_path / "b.parquet")
+    cases["boolean"] = (tmp_path / "b.parquet", r"columns \['x', 'y', 'z'\] must be numbers \(mm\).*Boolean")
     for name, (file, message) in cases.items():
         with pytest.raises(InvalidParameterError, match=message) as error:
             read_path(file, scene_toml=SMALL_SCENE)

@@ -208,13 +208,11 @@ def read_path_points_mm(file: str | Path) -> FloatArray:
     if columns is None:
         expected = " or ".join(", ".join(c) for c in _COLUMN_SETS)
         raise InvalidParameterError(f"{label} must have columns {expected} (mm), got {frame.columns}")
-    try:
-        points = frame.select(pl.col(c).cast(pl.Float64, strict=True) for c in columns).to_numpy()
-    except Exception:  # a column of text or dates
-        kinds = {c: str(frame.schema[c]) for c in columns}
-        raise InvalidParameterError(
-            f"{label}: columns {list(columns)} must be numbers (mm), got {kinds}"
-        ) from None
+    kinds = {c: str(frame.schema[c]) for c in columns}
+    # Booleans cast to 0/1 and text may parse: only integer and float columns are coordinates.
+    if not all(frame.schema[c].is_numeric() for c in columns):
+        raise InvalidParameterError(f"{label}: columns {list(columns)} must be numbers (mm), got {kinds}")
+    points = frame.select(pl.col(c).cast(pl.Float64) for c in columns).to_numpy()
     bad = np.flatnonzero(~np.all(np.isfinite(points), axis=1))
     if bad.size:
         raise InvalidParameterError(
