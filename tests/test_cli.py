@@ -107,3 +107,11 @@ def test_a_runtime_failure_exits_1(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     monkeypatch.setattr(dataset_cli, "load_manifest", unreadable)
     result = runner.invoke(app, ["dataset", "info", str(tmp_path)])
     assert result.exit_code == 1 and result.output == "error: simulation diverged: step 3\n"
+
+
+def test_generate_refuses_a_seed_when_nothing_is_drawn(tmp_path: Path) -> None:
+    out = tmp_path / "data"
+    result = runner.invoke(app, ["generate", "--noise-mm", "0", "--seed", "3", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert "--seed does not apply without target noise (--noise-mm 0) or --randomise" in result.output
+    assert not out.exists()

@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from needlers.cli._applies import refuse_unused
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP, parse_grid
 from needlers.dataset.generate import dataset_folder, default_trajectories, resolve_scene_toml
@@ -47,6 +48,7 @@ def _randomisation(ranges: list[str]) -> Randomisation | None:
 
 
 def generate(
+    ctx: typer.Context,
     name: Annotated[
         str, typer.Argument(metavar="NAME", help="Dataset name; the folder is datasets/<name> unless --out.")
     ] = "training",
@@ -80,6 +82,8 @@ def generate(
     ] = None,
 ) -> None:
     """Simulate straight insertions to a grid of endpoints and store one row per control step."""
+    if noise_mm == 0.0 and not randomise:
+        refuse_unused(ctx, {"seed": "without target noise (--noise-mm 0) or --randomise: nothing is drawn"})
     counts = parse_grid(grid, "--grid")
     randomisation = _randomisation(randomise or [])
     with exit_on_error():
