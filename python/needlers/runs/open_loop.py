@@ -69,6 +69,23 @@ def open_loop_plan(
     return plan
 
 
+def plan_for(
+    sim: Simulator, mode: str, *, depth_m: float, lateral_m: float, axis: str
+) -> list[tuple[str, np.ndarray[Any, np.dtype[np.float64]]]]:
+    """:func:`open_loop_plan` for the simulator ``sim`` in its initial state (tip height, step, speed
+    limit and foam depth of its scene)."""
+    return open_loop_plan(
+        mode,
+        depth_m=depth_m,
+        lateral_m=lateral_m,
+        axis=axis,
+        tip_start_z_m=float(sim.tip_position_m[2]),
+        step_m=sim.insertion_speed_m_s * sim.dt_s,
+        step_limit_m=sim.step_limit_m,
+        foam_depth_m=sim.scene.foam_size_m[2],
+    )
+
+
 def run_open_loop(
     mode: str,
     *,
@@ -87,16 +104,7 @@ def run_open_loop(
     ``on_report(sim, report)`` is called after every step with the simulator and the step's report."""
     record = log if log is not None else RunLog(closed_loop=False)
     sim = Simulator(scene_toml)
-    plan = open_loop_plan(
-        mode,
-        depth_m=depth_m,
-        lateral_m=lateral_m,
-        axis=axis,
-        tip_start_z_m=float(sim.tip_position_m[2]),
-        step_m=sim.insertion_speed_m_s * sim.dt_s,
-        step_limit_m=sim.step_limit_m,
-        foam_depth_m=sim.scene.foam_size_m[2],
-    )
+    plan = plan_for(sim, mode, depth_m=depth_m, lateral_m=lateral_m, axis=axis)
     writer = Snapshots(snapshot_folder, snapshots)
     writer.initial(sim)
     record.snapshots = writer.count

@@ -16,7 +16,7 @@ from needlers.runs._common import MM, StepCallback, finite
 from needlers.runs.closed_loop import load_controller, run_closed_loop, trajectory_from_mm
 from needlers.runs.folder import RunSummary, median_of, none_if_nan, prepare_folder, write_partial
 from needlers.runs.log import FORCE_COLUMNS, RunLog
-from needlers.runs.open_loop import open_loop_plan, run_open_loop
+from needlers.runs.open_loop import plan_for, run_open_loop
 from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
 from needlers.trajectories import Trajectory
@@ -105,17 +105,8 @@ def simulate(
                 f"`open_loop` = {open_loop!r} scripts the base motion: no `controller`/`model` applies"
             )
         depth_m, lateral_m = finite("depth_mm", depth_mm) / MM, finite("lateral_mm", lateral_mm) / MM
-        probe = Simulator(scene_toml)
-        open_loop_plan(  # checks the plan before the folder is touched
-            open_loop,
-            depth_m=depth_m,
-            lateral_m=lateral_m,
-            axis=axis,
-            tip_start_z_m=float(probe.tip_position_m[2]),
-            step_m=probe.insertion_speed_m_s * probe.dt_s,
-            step_limit_m=probe.step_limit_m,
-            foam_depth_m=probe.scene.foam_size_m[2],
-        )
+        # Checks the plan before the folder is touched.
+        plan_for(Simulator(scene_toml), open_loop, depth_m=depth_m, lateral_m=lateral_m, axis=axis)
         settings.update(open_loop=open_loop, depth_mm=depth_mm, lateral_mm=lateral_mm, axis=axis)
 
         def run() -> None:
@@ -144,7 +135,7 @@ def simulate(
         raise
 
     frame = log.frame()
-    final_tip = log.final_tip_m if log.final_tip_m is not None else probe.tip_position_m
+    final_tip = log.final_tip_m if log.final_tip_m is not None else Simulator(scene_toml).tip_position_m
     extra: dict[str, Any] = {}
     if open_loop is None:
         metrics = trajectory_metrics(frame, keys=(), final_tips=log.final_tips()).row(0, named=True)
