@@ -41,6 +41,20 @@ fn moved(
     x
 }
 
+/// The bottom's nodes that are not on a side (the ones that move), the sides' nodes (held), and
+/// both together (the supports).
+fn bottom_and_sides(mesh: &TetMesh) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let bottom = face(mesh, &[BoxFace::ZMax]);
+    let sides = face(mesh, &SIDES);
+    let bottom_only: Vec<usize> = bottom
+        .iter()
+        .filter(|b| !sides.contains(b))
+        .copied()
+        .collect();
+    let fixed: Vec<usize> = bottom.iter().chain(&sides).copied().collect();
+    (bottom_only, sides, fixed)
+}
+
 fn max_norm(v: &[Vector3<f64>]) -> f64 {
     v.iter().map(|f| f.norm()).fold(0.0, f64::max)
 }
@@ -181,14 +195,7 @@ fn quasi_static_steps_reach_the_static_solution_with_the_bottom_prescribed() {
     // converge to the co-rotational static solve that prescribes the same bottom displacement on a
     // block fixed at its sides only.
     let mesh = block();
-    let bottom = face(&mesh, &[BoxFace::ZMax]);
-    let sides = face(&mesh, &SIDES);
-    let bottom_only: Vec<usize> = bottom
-        .iter()
-        .filter(|b| !sides.contains(b))
-        .copied()
-        .collect();
-    let fixed: Vec<usize> = bottom.iter().chain(&sides).copied().collect();
+    let (bottom_only, sides, fixed) = bottom_and_sides(&mesh);
     let d = |p: &Vector3<f64>| {
         Vector3::new(
             0.002 * (1.0 - (p.y / 0.02).powi(2)),
@@ -244,14 +251,7 @@ fn the_supports_work_equals_the_strain_energy() {
     // work the supports do, the trapezoid sum of -f_int . dx over the moved nodes, equals the
     // co-rotational strain energy at the end (an elastic, path-independent process).
     let mesh = block();
-    let bottom = face(&mesh, &[BoxFace::ZMax]);
-    let sides = face(&mesh, &SIDES);
-    let bottom_only: Vec<usize> = bottom
-        .iter()
-        .filter(|b| !sides.contains(b))
-        .copied()
-        .collect();
-    let fixed: Vec<usize> = bottom.iter().chain(&sides).copied().collect();
+    let (bottom_only, sides, fixed) = bottom_and_sides(&mesh);
     let mut tissue = Tissue::new(mesh.clone(), FOAM, &fixed, Rayleigh::default()).unwrap();
     let zero = vec![Vector3::zeros(); mesh.node_count()];
     let d = Vector3::new(0.003, 0.001, -0.004);
