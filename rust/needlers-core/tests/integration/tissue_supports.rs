@@ -251,7 +251,7 @@ fn the_supports_work_equals_the_strain_energy() {
     // work the supports do, the trapezoid sum of -f_int . dx over the moved nodes, equals the
     // co-rotational strain energy at the end (an elastic, path-independent process).
     let mesh = block();
-    let (bottom_only, sides, fixed) = bottom_and_sides(&mesh);
+    let (bottom_only, _, fixed) = bottom_and_sides(&mesh);
     let mut tissue = Tissue::new(mesh.clone(), FOAM, &fixed, Rayleigh::default()).unwrap();
     let zero = vec![Vector3::zeros(); mesh.node_count()];
     let d = Vector3::new(0.003, 0.001, -0.004);
