@@ -27,6 +27,15 @@ def test_press_reports_reaction_and_analytic_stiffness() -> None:
     result = runner.invoke(app, ["press", "--depth-mm", "0.5"])
     assert result.exit_code == 0, result.output
     assert "reaction force" in result.output and "stiffness (analytic)" in result.output
+    # The default scene's graded foam, 10 kPa over a 0.1 x 0.1 m face 0.14 m high: k = E A / H.
+    assert "3549 nodes" in result.output and "714.2857 N/m" in result.output
+
+
+def test_press_takes_a_packaged_scene_s_foam() -> None:
+    result = runner.invoke(app, ["press", "--scene", "thin-needle"])
+    assert result.exit_code == 0, result.output
+    # thin-needle: 8 x 8 x 12 cells (1 053 nodes), 30 kPa: k = E A / H = 2142.9 N/m.
+    assert "1053 nodes" in result.output and "2142.8571 N/m" in result.output
 
 
 def test_press_rejects_an_unknown_mode() -> None:

@@ -38,12 +38,12 @@ def test_the_thin_needle_scene_resolves_by_name_over_the_defaults() -> None:
     assert resolved["interaction"]["puncture_force_n"] == pytest.approx(0.3)
 
 
-def test_the_converged_scene_is_the_default_on_a_graded_grid() -> None:
+def test_the_uniform_10mm_scene_is_the_default_on_the_former_uniform_grid() -> None:
     default = tomllib.loads(Simulator().scene_toml)
-    resolved = tomllib.loads(Simulator(read_scene_file("converged")).scene_toml)
-    grading = resolved["tissue"]["grading"]
-    assert grading["enabled"] and grading["fine_spacing_m"] == pytest.approx(0.007)
-    assert resolved["interaction"]["coupling_spacing_m"] == pytest.approx(0.0021)
+    resolved = tomllib.loads(Simulator(read_scene_file("uniform-10mm")).scene_toml)
+    assert default["tissue"]["grading"]["enabled"]
+    assert not resolved["tissue"]["grading"]["enabled"] and resolved["tissue"]["cells"] == [10, 10, 14]
+    assert resolved["interaction"]["coupling_spacing_m"] == pytest.approx(0.003)
     # Only the mesh, the coupling spacing and the tangent tolerance differ from the default scene.
     assert resolved["needle"] == default["needle"] and resolved["controller"] == default["controller"]
     assert resolved["trajectory"] == default["trajectory"]

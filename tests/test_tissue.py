@@ -7,6 +7,7 @@ import pytest
 
 import needlers
 from needlers.errors import InvalidMeshError, InvalidParameterError, NeedlersError, SolverError
+from needlers.scenes import resolve_scene
 
 
 def small_block() -> tuple[needlers.Mesh, needlers.Tissue]:
@@ -63,6 +64,24 @@ def test_static_solve_of_a_top_load_pushes_into_the_block() -> None:
 def test_press_matches_the_closed_form_stiffness(mode: needlers.press.PressMode) -> None:
     result = needlers.press.press(mode=mode, depth_m=1e-4, cells=(3, 3, 4))
     assert result.relative_error < 1e-8, result
+
+
+def test_press_takes_the_scene_s_foam_and_its_graded_mesh() -> None:
+    scene = (
+        "[tissue]\nyoung_pa = 20000.0\npoisson = 0.25\n"
+        "[tissue.grading]\nfine_spacing_m = 0.01\ncoarse_spacing_m = 0.02\n"
+    )
+    resolved = resolve_scene(scene)
+    nodes, _ = resolved.foam_mesh()
+    result = needlers.press.press(mode="confined", depth_m=1e-4, scene_toml=scene)
+    assert result.node_count == nodes.shape[0]
+    # The confined closed form with the scene's E and nu: M = E (1 - nu) / ((1 + nu)(1 - 2 nu)) = 24 kPa.
+    area_m2, height_m = 0.1 * 0.1, 0.14
+    assert result.analytic_stiffness_n_per_m == pytest.approx(24e3 * area_m2 / height_m, rel=1e-12)
+    assert result.relative_error < 1e-8, result
+    # The scene's material can be replaced by name.
+    stiffer = needlers.press.press(mode="unconfined", depth_m=1e-4, scene_toml=scene, young_pa=40e3)
+    assert stiffer.analytic_stiffness_n_per_m == pytest.approx(40e3 * area_m2 / height_m, rel=1e-12)
 
 
 def test_damped_dynamics_settle_to_the_static_solution() -> None:

@@ -18,7 +18,7 @@ from needlers.trajectories import straight
 from small_case import SMALL_SCENE
 
 # The content hash of the built-in default scene that the packaged model and the published results record.
-DEFAULT_SCENE_SHA256 = "340e9864834f73c1e8f99be9c79ac8ace9e3edd599e17c4398801047dc94d941"
+DEFAULT_SCENE_SHA256 = "c792122df8b6597b01f9320535e4dbecc7b57fd165d14b62a02e60890b676c11"
 
 SINE = """
 [tissue.motion]

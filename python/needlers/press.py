@@ -1,6 +1,7 @@
-"""Compression of a foam block between platens: a check of the tissue model against closed forms.
+"""Compression of a scene's foam block between platens: a check of the tissue model against closed forms.
 
-The top face (``z = 0``) is pushed into the block by ``depth_m`` and the bottom face (``z = size_z``) is held.
+The foam (size, material, grid) is that of a scene, the built-in default one unless told. The top face
+(``z = 0``) is pushed into the block by ``depth_m`` and the bottom face (``z = size_z``) is held.
 Two set-ups have exact analytic stiffness on any mesh, because their solution is a homogeneous strain:
 
 - ``unconfined``: lubricated platens, sides free. Uniaxial stress, ``k = E A / H``.
@@ -16,6 +17,7 @@ from typing import Literal
 import numpy as np
 
 from needlers.errors import InvalidParameterError
+from needlers.scenes import resolve_scene
 from needlers.tissue import Mesh, Tissue, box_mesh
 
 PressMode = Literal["unconfined", "confined"]
@@ -54,19 +56,27 @@ def press(
     *,
     mode: PressMode = "unconfined",
     depth_m: float = 1e-3,
-    size_m: tuple[float, float, float] = (0.1, 0.1, 0.14),
-    cells: tuple[int, int, int] = (8, 8, 12),
-    young_pa: float = 30e3,
-    poisson: float = 0.45,
-    density_kg_m3: float = 40.0,
+    scene_toml: str | None = None,
+    cells: tuple[int, int, int] | None = None,
+    young_pa: float | None = None,
+    poisson: float | None = None,
     corotational: bool = False,
 ) -> PressResult:
-    """Press the top face by ``depth_m`` [m] and return the reaction and stiffness next to the closed form."""
+    """Press the top face of the foam of ``scene_toml`` (TOML over the default scene; ``None``: the default
+    scene) by ``depth_m`` [m] and return the reaction and stiffness next to the closed form.
+
+    ``cells`` meshes the scene's block on that uniform grid instead of the scene's own; ``young_pa`` and
+    ``poisson`` replace the scene's material."""
     if mode not in ("unconfined", "confined"):
         raise InvalidParameterError(f"`mode` must be 'unconfined' or 'confined', got {mode!r}")
+    scene = resolve_scene(scene_toml)
+    size_m = scene.foam_size_m
     if not np.isfinite(depth_m) or depth_m <= 0 or depth_m >= size_m[2]:
         raise InvalidParameterError(f"`depth_m` must be in (0, {size_m[2]}) m, got {depth_m!r}")
-    mesh = box_mesh(size_m, cells)
+    young_pa = scene.foam_young_pa if young_pa is None else young_pa
+    poisson = scene.foam_poisson if poisson is None else poisson
+    density_kg_m3 = scene.foam_density_kg_m3
+    mesh = box_mesh(size_m, cells) if cells is not None else Mesh(*scene.foam_mesh())
     nodes, prescribed_axes, values, anchor = _boundary(mesh, mode, depth_m, size_m)
     tissue = Tissue(
         mesh.nodes, mesh.tets, young_pa=young_pa, poisson=poisson, density_kg_m3=density_kg_m3, fixed=[anchor]

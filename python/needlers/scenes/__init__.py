@@ -5,8 +5,9 @@ They live in the core crate (``needlers-core/src/scene/packaged``), as keys over
 - ``thin-needle``: a 0.5 mm needle in a 30 kPa foam, in which the base barely steers the tip beyond 80 mm
   of depth (the default scene before the paper's regime replaced it);
 - ``steerable``: the default scene under its former name (no key changes it);
-- ``converged``: the default scene on a graded 7 mm grid (3 549 nodes) on which every quantity of its mesh
-  convergence study is within 2.9 % of a 10 108-node mesh (``docs/convergence/converged``).
+- ``uniform-10mm``: the default scene on the uniform 10 mm grid it had before its foam was mesh-converged
+  (1 815 nodes, coupling points every 3 mm; the needle's response within 1.2 % of the default's, the foam
+  10-20 mm from the needle 19 % low: ``docs/convergence/uniform-10mm``).
 """
 
 from __future__ import annotations

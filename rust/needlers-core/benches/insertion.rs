@@ -1,12 +1,13 @@
 //! Closed-loop insertion benchmark: the inverse controller steers the needle along a straight
-//! trajectory on the default scene, on the packaged `converged` scene (its mesh-converged graded foam)
-//! and on a finer uniform foam, and every stage of every step is timed.
+//! trajectory on the default scene (its mesh-converged graded foam), on the packaged `uniform-10mm`
+//! scene (the former default's uniform 10 mm foam) and on a finer uniform foam, and every stage of
+//! every step is timed.
 //! Prints medians and interquartile ranges per stage (ms) and writes them as JSON when
 //! `NEEDLERS_BENCH_JSON` names a file.
 //!
 //! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
 //! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm);
-//! `NEEDLERS_BENCH_SCENES=default` (or `converged`, `fine`, comma-separated) runs only those scenes.
+//! `NEEDLERS_BENCH_SCENES=default` (or `uniform-10mm`, `fine`, comma-separated) runs only those scenes.
 //!
 //! Each scene runs twice: with its default solver (the tissue's factorisation kept while element
 //! rotations stay within `simulation.tangent_max_rotation_rad`) and with the straightforward
@@ -138,13 +139,13 @@ fn main() -> Result<()> {
         .map_or(0.11, |mm| 1e-3 * mm);
     let cases = [
         Case {
-            name: "default scene",
+            name: "default scene (graded 7 mm foam)",
             config: SceneConfig::default_scene()?,
             depth_m,
         },
         Case {
-            name: "converged scene (graded 7 mm foam)",
-            config: SceneConfig::packaged("converged")?,
+            name: "uniform-10mm scene (the former default's foam)",
+            config: SceneConfig::packaged("uniform-10mm")?,
             depth_m,
         },
         Case {
@@ -156,7 +157,7 @@ fn main() -> Result<()> {
     let only = std::env::var("NEEDLERS_BENCH_SCENES").ok();
     let selected = cases
         .iter()
-        .zip(["default", "converged", "fine"])
+        .zip(["default", "uniform-10mm", "fine"])
         .filter(|(_, key)| {
             only.as_deref()
                 .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))

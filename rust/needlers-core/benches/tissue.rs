@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
 use needlers_core::scene::SceneConfig;
 use needlers_core::sparse::{FactorKind, FactorOrdering};
-use needlers_core::tissue::{Material, Rayleigh, StepTimings, Tissue};
+use needlers_core::tissue::{Rayleigh, StepTimings, Tissue};
 use needlers_core::Result;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -45,9 +45,10 @@ fn run(mesh: TetMesh, kind: FactorKind, ordering: FactorOrdering, steps: usize) 
         mass: 0.1,
         stiffness: 0.1,
     };
+    // The default scene's foam.
+    let foam = SceneConfig::default_scene()?.tissue.material();
     let t = Instant::now();
-    let mut tissue =
-        Tissue::with_factorization(mesh, Material::default(), &fixed, rayleigh, kind, ordering)?;
+    let mut tissue = Tissue::with_factorization(mesh, foam, &fixed, rayleigh, kind, ordering)?;
     let setup_ms = 1e3 * t.elapsed().as_secs_f64();
     let mut timings: Vec<StepTimings> = Vec::with_capacity(steps);
     let mut totals = Vec::with_capacity(steps);
@@ -105,8 +106,8 @@ fn main() -> Result<()> {
         .ok()
         .and_then(|s| s.parse::<usize>().ok())
         .unwrap_or(usize::MAX);
-    // The uniform grids, and the packaged `converged` scene's graded grid (3 549 nodes).
-    let converged = SceneConfig::packaged("converged")?;
+    // The uniform grids, and the default scene's graded grid (3 549 nodes).
+    let graded = SceneConfig::default_scene()?;
     let mut meshes: Vec<(TetMesh, usize)> = Vec::new();
     for (cells, steps) in [
         ([7, 7, 9], 21),
@@ -119,8 +120,8 @@ fn main() -> Result<()> {
         if (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) <= max_nodes {
             meshes.push((box_mesh([0.1, 0.1, 0.14], cells)?, steps));
         }
-        if cells == [10, 10, 14] && converged.tissue.node_count() <= max_nodes {
-            meshes.push((converged.tissue.mesh()?, 15));
+        if cells == [10, 10, 14] && graded.tissue.node_count() <= max_nodes {
+            meshes.push((graded.tissue.mesh()?, 15));
         }
     }
     for (mesh, steps) in meshes {

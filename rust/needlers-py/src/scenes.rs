@@ -3,9 +3,11 @@
 
 use needlers_core::scene::{SceneConfig, TrajectoryConfig, PACKAGED_SCENES};
 use needlers_core::NeedlersError;
+use numpy::PyArray2;
 use pyo3::prelude::*;
 
-use crate::errors::to_py_err;
+use crate::errors::{to_py_err, IntoPyResult};
+use crate::tissue::mesh_arrays;
 
 /// Every packaged scene as `{name: TOML over the default scene}`, in the crate's order.
 #[pyfunction]
@@ -88,6 +90,31 @@ impl PyResolvedScene {
     #[getter]
     fn trajectory(&self) -> PyTrajectorySection {
         PyTrajectorySection::from(&self.config.trajectory)
+    }
+    /// The foam's Young's modulus (Pa).
+    #[getter]
+    fn foam_young_pa(&self) -> f64 {
+        self.config.tissue.young_pa
+    }
+    /// The foam's Poisson's ratio.
+    #[getter]
+    fn foam_poisson(&self) -> f64 {
+        self.config.tissue.poisson
+    }
+    /// The foam's density (kg/m^3).
+    #[getter]
+    fn foam_density_kg_m3(&self) -> f64 {
+        self.config.tissue.density_kg_m3
+    }
+    /// `(nodes (N, 3) float64 [m], tets (M, 4) int64)` of the foam's grid (graded or uniform, as
+    /// the scene says).
+    #[allow(clippy::type_complexity)]
+    fn foam_mesh<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
+        let mesh = py.detach(|| self.config.tissue.mesh()).py_err()?;
+        Ok(mesh_arrays(py, &mesh))
     }
 }
 

@@ -21,7 +21,7 @@ pub fn box_mesh<'py>(
     cells: [usize; 3],
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
     let mesh = core_box_mesh(size_m, cells).py_err()?;
-    Ok((from_vectors(py, mesh.nodes()), tets_array(py, mesh.tets())))
+    Ok(mesh_arrays(py, &mesh))
 }
 
 /// Returns `(nodes (N, 3) float64 [m], tets (M, 4) int64)` of a graded box mesh: cells of
@@ -49,7 +49,15 @@ pub fn graded_box_mesh<'py>(
     let mesh = py
         .detach(|| core_graded_box_mesh(size_m, &grading))
         .py_err()?;
-    Ok((from_vectors(py, mesh.nodes()), tets_array(py, mesh.tets())))
+    Ok(mesh_arrays(py, &mesh))
+}
+
+/// `(nodes (N, 3) float64 [m], tets (M, 4) int64)` of `mesh`.
+pub fn mesh_arrays<'py>(
+    py: Python<'py>,
+    mesh: &TetMesh,
+) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>) {
+    (from_vectors(py, mesh.nodes()), tets_array(py, mesh.tets()))
 }
 
 fn tets_array<'py>(py: Python<'py>, tets: &[[usize; 4]]) -> Bound<'py, PyArray2<i64>> {

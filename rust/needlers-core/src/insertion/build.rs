@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::mesh::{BoxFace, TetMesh};
 use crate::needle::Needle;
 use crate::scene::{FoamFace, SceneConfig};
-use crate::tissue::{Material, Rayleigh, TangentRefresh, Tissue};
+use crate::tissue::{TangentRefresh, Tissue};
 
 /// Geometric tolerance for picking the nodes of a face (m).
 const FACE_TOLERANCE_M: f64 = 1e-9;
@@ -35,16 +35,7 @@ pub fn build_tissue(config: &SceneConfig) -> Result<Tissue> {
         .collect();
     fixed.sort_unstable();
     fixed.dedup();
-    let material = Material {
-        young_pa: t.young_pa,
-        poisson: t.poisson,
-        density_kg_m3: t.density_kg_m3,
-    };
-    let rayleigh = Rayleigh {
-        mass: t.rayleigh_mass,
-        stiffness: t.rayleigh_stiffness,
-    };
-    let mut tissue = Tissue::new(mesh, material, &fixed, rayleigh)?;
+    let mut tissue = Tissue::new(mesh, t.material(), &fixed, t.rayleigh())?;
     tissue.set_tangent_refresh(TangentRefresh::from_tolerance(
         config.simulation.tangent_max_rotation_rad,
     )?)?;

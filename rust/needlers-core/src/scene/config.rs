@@ -47,6 +47,30 @@ fn parse_table(text: &str, source_name: &str) -> Result<Table, ConfigError> {
     })
 }
 
+/// Whether a user document sets `tissue.cells` without saying whether the grid is graded: it then
+/// asks for that uniform grid, although the default scene's foam is graded (which ignores `cells`).
+fn sets_cells_not_grading(user: &Table) -> bool {
+    let Some(tissue) = user.get("tissue").and_then(|t| t.as_table()) else {
+        return false;
+    };
+    let sets_enabled = tissue
+        .get("grading")
+        .and_then(|g| g.as_table())
+        .is_some_and(|g| g.contains_key("enabled"));
+    tissue.contains_key("cells") && !sets_enabled
+}
+
+fn turn_grading_off(doc: &mut Table) {
+    if let Some(grading) = doc
+        .get_mut("tissue")
+        .and_then(|t| t.as_table_mut())
+        .and_then(|t| t.get_mut("grading"))
+        .and_then(|g| g.as_table_mut())
+    {
+        grading.insert("enabled".to_string(), toml::Value::Boolean(false));
+    }
+}
+
 impl SceneConfig {
     /// The built-in default scene (parsed from [`DEFAULT_SCENE_TOML`] and validated).
     pub fn default_scene() -> Result<Self, ConfigError> {
@@ -61,6 +85,8 @@ impl SceneConfig {
 
     /// Parses a user document and deep-merges it over the default scene, so it may set only the
     /// keys it changes (for example just `[tissue] young_pa = 50000`), then validates the result.
+    /// A document that sets `tissue.cells` and not `tissue.grading.enabled` gets that uniform grid
+    /// (the default's graded grid would ignore `cells`).
     pub fn from_toml_with_defaults(user_toml: &str) -> Result<Self, ConfigError> {
         Self::parse(user_toml, "user configuration", true)
     }
@@ -81,8 +107,12 @@ impl SceneConfig {
         let user = parse_table(text, source_name)?;
         check_known(&user, &known, "")?;
         let mut doc = if over_defaults {
+            let asks_uniform_grid = sets_cells_not_grading(&user);
             let mut merged = defaults;
             deep_merge(&mut merged, user);
+            if asks_uniform_grid {
+                turn_grading_off(&mut merged);
+            }
             merged
         } else {
             check_complete(&user, &defaults, "")?;

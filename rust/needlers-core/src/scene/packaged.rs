@@ -7,7 +7,7 @@ use super::error::ConfigError;
 pub const PACKAGED_SCENES: &[(&str, &str)] = &[
     ("thin-needle", include_str!("packaged/thin_needle.toml")),
     ("steerable", include_str!("packaged/steerable.toml")),
-    ("converged", include_str!("packaged/converged.toml")),
+    ("uniform-10mm", include_str!("packaged/uniform_10mm.toml")),
 ];
 
 /// The TOML text of the packaged scene `name`, or `None` if there is no such scene.

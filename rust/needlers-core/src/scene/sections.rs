@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::motion::TissueMotionConfig;
 use crate::error::Result;
 use crate::mesh::{BoxGrid, Grading, TetMesh};
+use crate::tissue::{Material, Rayleigh};
 
 /// A face of the foam block (axis-aligned box; `top` is `z = 0`, `bottom` is `z = size_m[2]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -30,25 +31,24 @@ pub enum FoamFace {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TissueConfig {
-    /// Block extent along x, y, z (m); centred on the entry point in x and y. Default
-    /// `[0.1, 0.1, 0.14]`.
+    /// Block extent along x, y, z (m); centred on the entry point in x and y.
     pub size_m: [f64; 3],
     /// Hexahedral cells along x, y, z (6 tetrahedra each) of the uniform grid; not used when
-    /// `grading.enabled`. Default `[8, 8, 12]` (1053 nodes).
+    /// `grading.enabled`.
     pub cells: [usize; 3],
-    /// Young's modulus (Pa). Default 30 kPa.
+    /// Young's modulus (Pa).
     pub young_pa: f64,
-    /// Poisson's ratio, in (-1, 0.5). Default 0.45.
+    /// Poisson's ratio, in (-1, 0.5).
     pub poisson: f64,
-    /// Density (kg/m^3). Default 40.
+    /// Density (kg/m^3).
     pub density_kg_m3: f64,
-    /// Rayleigh mass coefficient (1/s), `>= 0`. Default 0.1.
+    /// Rayleigh mass coefficient (1/s), `>= 0`.
     pub rayleigh_mass: f64,
-    /// Rayleigh stiffness coefficient (s), `>= 0`. Default 0.01.
+    /// Rayleigh stiffness coefficient (s), `>= 0`.
     pub rayleigh_stiffness: f64,
-    /// Faces whose nodes are fixed (at least one). Default `["bottom", "sides"]`.
+    /// Faces whose nodes are fixed (at least one).
     pub fixed_faces: Vec<FoamFace>,
-    /// `[tissue.grading]`: a graded grid instead of the uniform `cells`. Default off.
+    /// `[tissue.grading]`: a graded grid instead of the uniform `cells`.
     pub grading: GradingConfig,
     /// `[tissue.motion]`: the fixed faces' prescribed motion. Optional and absent by default (the
     /// faces stay put); left out of the written scene when absent, so that scenes without it keep
@@ -66,6 +66,23 @@ impl TissueConfig {
         match self.grading.grading() {
             Some(g) => BoxGrid::graded(self.size_m, &g),
             None => BoxGrid::uniform(self.size_m, self.cells),
+        }
+    }
+
+    /// The foam's elastic material.
+    pub fn material(&self) -> Material {
+        Material {
+            young_pa: self.young_pa,
+            poisson: self.poisson,
+            density_kg_m3: self.density_kg_m3,
+        }
+    }
+
+    /// The foam's Rayleigh damping.
+    pub fn rayleigh(&self) -> Rayleigh {
+        Rayleigh {
+            mass: self.rayleigh_mass,
+            stiffness: self.rayleigh_stiffness,
         }
     }
 
@@ -90,17 +107,17 @@ impl TissueConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GradingConfig {
-    /// Use the graded grid (and ignore `tissue.cells`). Default `false`.
+    /// Use the graded grid (and ignore `tissue.cells`).
     pub enabled: bool,
-    /// Cell width in the fine band, along every axis (m). Default 0.004.
+    /// Cell width in the fine band, along every axis (m).
     pub fine_spacing_m: f64,
-    /// Half-width of the fine band around the z axis, in x and y (m). Default 0.012.
+    /// Half-width of the fine band around the z axis, in x and y (m).
     pub fine_half_width_m: f64,
-    /// Depth of the fine band below the top face (m). Default 0.12.
+    /// Depth of the fine band below the top face (m).
     pub fine_depth_m: f64,
-    /// Largest width ratio of neighbouring cells outside the band, in (1, 1.5]. Default 1.25.
+    /// Largest width ratio of neighbouring cells outside the band, in (1, 1.5].
     pub growth_ratio: f64,
-    /// Largest cell width, toward the walls (m). Default 0.012.
+    /// Largest cell width, toward the walls (m).
     pub coarse_spacing_m: f64,
 }
 
@@ -125,18 +142,17 @@ pub type NeedleConfig = crate::needle::NeedleParams;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InteractionConfig {
-    /// Tip contact force at which the surface is punctured (N). Default 0.3.
+    /// Tip contact force at which the surface is punctured (N).
     pub puncture_force_n: f64,
-    /// Axial tip force at which the tip cuts forward (N). Default 0.15.
+    /// Axial tip force at which the tip cuts forward (N).
     pub cutting_force_n: f64,
-    /// Axial force at which one shaft coupling point slips (N). Default 0.005.
+    /// Axial force at which one shaft coupling point slips (N).
     pub shaft_friction_force_n: f64,
-    /// Spacing of coupling points along the path (m). Default 0.003.
+    /// Spacing of coupling points along the path (m).
     pub coupling_spacing_m: f64,
     /// Constraint solver tolerance (m), see `constraints::SolverSettings::tolerance_m`.
-    /// Default 1e-9.
     pub solver_tolerance_m: f64,
-    /// Constraint solver sweep limit (`>= 1`). Default 1000.
+    /// Constraint solver sweep limit (`>= 1`).
     pub solver_max_iterations: usize,
 }
 
@@ -144,13 +160,11 @@ pub struct InteractionConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationConfig {
-    /// Time step (s). Default 0.01.
+    /// Time step (s).
     pub dt_s: f64,
-    /// Linearisations (Newton iterations) per step (`>= 1`). Default 1.
-    pub newton_iterations: usize,
-    /// Height of the needle tip above the entry point at the start (m), `>= 0`. Default 0.0005.
+    /// Height of the needle tip above the entry point at the start (m), `>= 0`.
     pub tip_start_height_m: f64,
-    /// Gravitational acceleration in the world frame (m/s^2). Default zero (off).
+    /// Gravitational acceleration in the world frame (m/s^2).
     pub gravity_m_s2: [f64; 3],
     /// Largest element rotation (rad) since the tissue's factorised step matrix before it is
     /// rebuilt; `0` refactorises every step (see `tissue::TangentRefresh`).
@@ -161,18 +175,18 @@ pub struct SimulationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
-    /// Speed of the target along the trajectory (m/s). Default 0.0116.
+    /// Speed of the target along the trajectory (m/s).
     pub insertion_speed_m_s: f64,
-    /// Limit on each component of the base translation speed (m/s). Default 0.02.
+    /// Limit on each component of the base translation speed (m/s).
     pub robot_speed_limit_m_s: f64,
-    /// Weight `w_ent` of the entry-point lateral gap (dimensionless), `>= 0`. Default 1.
+    /// Weight `w_ent` of the entry-point lateral gap (dimensionless), `>= 0`.
     pub entry_weight: f64,
-    /// Regularisation `eps` on `|dq|^2` (dimensionless), `>= 0`. Default 1e-3.
+    /// Regularisation `eps` on `|dq|^2` (dimensionless), `>= 0`.
     pub regularisation: f64,
     /// Look-ahead distance `L` along the tip direction (m), `>= 0`; 0 disables the look-ahead
-    /// term. Default 0.04.
+    /// term.
     pub lookahead_m: f64,
-    /// Weight `w_la` of the look-ahead term (dimensionless), `>= 0`. Default 30.
+    /// Weight `w_la` of the look-ahead term (dimensionless), `>= 0`.
     pub lookahead_weight: f64,
 }
 
@@ -180,19 +194,19 @@ pub struct ControllerConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryConfig {
-    /// Endpoint depth below the entry point (m), inside the foam. Default 0.11.
+    /// Endpoint depth below the entry point (m), inside the foam.
     pub depth_m: f64,
-    /// Endpoint grid x range `[min, max]` (m). Default `[-0.021, 0.021]`.
+    /// Endpoint grid x range `[min, max]` (m).
     pub grid_x_m: [f64; 2],
-    /// Endpoint grid y range `[min, max]` (m). Default `[-0.009, 0.009]`.
+    /// Endpoint grid y range `[min, max]` (m).
     pub grid_y_m: [f64; 2],
-    /// Endpoint grid point counts along x, y (`>= 1`). Default `[15, 7]`.
+    /// Endpoint grid point counts along x, y (`>= 1`).
     pub grid_counts: [usize; 2],
-    /// Half-width of the uniform target noise per axis and step (m), `>= 0`. Default 0.00025.
+    /// Half-width of the uniform target noise per axis and step (m), `>= 0`.
     pub target_noise_m: f64,
-    /// Sine-overlay amplitude of curved trajectories (m), `>= 0`. Default 0.01.
+    /// Sine-overlay amplitude of curved trajectories (m), `>= 0`.
     pub curve_amplitude_m: f64,
-    /// Curved-trajectory endpoint grid counts along x, y (`>= 1`). Default `[10, 10]`.
+    /// Curved-trajectory endpoint grid counts along x, y (`>= 1`).
     pub curved_grid_counts: [usize; 2],
     /// Targets are material points of the foam (located in the rest mesh at the start of an
     /// insertion) and move with it. Optional, default `false`; left out of the written scene when

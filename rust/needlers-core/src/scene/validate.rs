@@ -76,14 +76,14 @@ fn tissue(t: &TissueConfig) -> Check {
             got,
             expected,
         } => ConfigError::OutOfRange {
-            key: if t.grading.enabled {
-                // The grading names its own fields, or `grading` for the grid as a whole.
-                match name.as_str() {
-                    "grading" => "tissue.grading".to_string(),
-                    _ => format!("tissue.grading.{name}"),
+            // The grading names its own fields, or `grading` for the grid as a whole; the box's
+            // size is the tissue's key whichever grid is in use.
+            key: match name.as_str() {
+                "grading" => "tissue.grading".to_string(),
+                _ if t.grading.enabled && !name.starts_with("size_m") => {
+                    format!("tissue.grading.{name}")
                 }
-            } else {
-                format!("tissue.{name}")
+                _ => format!("tissue.{name}"),
             },
             value: got,
             expected,
@@ -174,15 +174,6 @@ fn interaction(i: &InteractionConfig, needle_length_m: f64) -> Check {
 
 fn simulation(s: &SimulationConfig) -> Check {
     positive("simulation.dt_s", s.dt_s)?;
-    if s.newton_iterations != 1 {
-        // The coupled step linearises once (SOFA's EulerImplicitSolver); more iterations would
-        // need the constraint set re-linearised inside the step, which is not implemented.
-        fail(
-            "simulation.newton_iterations",
-            s.newton_iterations,
-            "1 (one linearisation per step)",
-        )?;
-    }
     non_negative("simulation.tip_start_height_m", s.tip_start_height_m)?;
     non_negative(
         "simulation.tangent_max_rotation_rad",

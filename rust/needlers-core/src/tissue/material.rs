@@ -4,10 +4,7 @@ use nalgebra::SMatrix;
 
 use crate::error::{NeedlersError, Result};
 
-/// Isotropic linear-elastic material of the tissue.
-///
-/// Default (the foam phantom of the default scene): `E = 30 kPa`, `nu = 0.45`,
-/// `rho = 40 kg/m^3`.
+/// Isotropic linear-elastic material of the tissue (a scene's `[tissue]` values).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
     /// Young's modulus `E` (Pa), finite and > 0.
@@ -16,16 +13,6 @@ pub struct Material {
     pub poisson: f64,
     /// Mass density `rho` (kg/m^3), finite and > 0.
     pub density_kg_m3: f64,
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Material {
-            young_pa: 30e3,
-            poisson: 0.45,
-            density_kg_m3: 40.0,
-        }
-    }
 }
 
 impl Material {
@@ -67,14 +54,13 @@ impl Material {
     /// The 6x6 isotropic elasticity matrix `D` (Pa) in Voigt order `(xx, yy, zz, yz, xz, xy)` with
     /// engineering shear strains.
     pub fn elasticity_matrix(&self) -> SMatrix<f64, 6, 6> {
-        let (e, nu) = (self.young_pa, self.poisson);
-        let c = e / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let (lambda, mu) = self.lame();
         let mut d = SMatrix::<f64, 6, 6>::zeros();
         for i in 0..3 {
             for j in 0..3 {
-                d[(i, j)] = c * if i == j { 1.0 - nu } else { nu };
+                d[(i, j)] = if i == j { lambda + 2.0 * mu } else { lambda };
             }
-            d[(i + 3, i + 3)] = c * (1.0 - 2.0 * nu) / 2.0;
+            d[(i + 3, i + 3)] = mu;
         }
         d
     }

@@ -4,6 +4,7 @@
 mod constraints_support;
 mod insertion_support;
 mod random_support;
+mod tissue_support;
 
 mod constraints_allocation;
 mod constraints_bilateral;

@@ -13,8 +13,8 @@ fn default() -> SceneConfig {
 fn default_scene_parses_validates_and_holds_the_documented_values() {
     let c = default();
     assert_eq!(c.tissue.size_m, [0.1, 0.1, 0.14]);
-    assert_eq!(c.tissue.cells, [10, 10, 14]);
-    assert!((1000..=2000).contains(&c.tissue.node_count()));
+    assert!(c.tissue.grading.enabled);
+    assert_eq!(c.tissue.node_count(), 3549);
     assert_eq!(c.tissue.young_pa, 10_000.0);
     assert_eq!(
         c.tissue.fixed_faces,
@@ -244,8 +244,8 @@ fn config_errors_become_needlers_errors_and_files_are_read() {
 const GRADED: &str = "[tissue.grading]\nenabled = true\n";
 
 #[test]
-fn grading_is_off_by_default_and_the_default_mesh_is_unchanged() {
-    let c = default();
+fn a_file_that_sets_cells_and_not_the_grading_gets_that_uniform_grid() {
+    let c = SceneConfig::from_toml_with_defaults("[tissue]\ncells = [10, 10, 14]\n").unwrap();
     assert!(!c.tissue.grading.enabled);
     assert_eq!(c.tissue.grading.grading(), None);
     let mesh = c.tissue.mesh().unwrap();
@@ -253,11 +253,29 @@ fn grading_is_off_by_default_and_the_default_mesh_is_unchanged() {
     assert_eq!(mesh.nodes(), uniform.nodes());
     assert_eq!(mesh.tets(), uniform.tets());
     assert_eq!(c.tissue.node_count(), 1815);
+    // Other tissue keys leave the default's grading on.
+    let c = SceneConfig::from_toml_with_defaults("[tissue]\nyoung_pa = 20000.0\n").unwrap();
+    assert!(c.tissue.grading.enabled);
+    // Saying `enabled` wins over the rule either way.
+    let both = "[tissue]\ncells = [4, 4, 6]\n[tissue.grading]\nenabled = true\n";
+    let c = SceneConfig::from_toml_with_defaults(both).unwrap();
+    assert_eq!(c.tissue.node_count(), 3549);
     // Disabled values are not checked: they may be kept for another box.
-    let user = "[tissue.grading]\ngrowth_ratio = 7.0\nfine_depth_m = 0.5\n";
+    let user = "[tissue.grading]\nenabled = false\ngrowth_ratio = 7.0\nfine_depth_m = 0.5\n";
     let c = SceneConfig::from_toml_with_defaults(user).unwrap();
     assert_eq!(c.tissue.grading.growth_ratio, 7.0);
     assert_eq!(c.tissue.node_count(), 1815);
+    // A complete scene is read as written: the rule only fills in what a partial file leaves out.
+    let mut complete = default();
+    complete.tissue.grading.enabled = false;
+    let text = complete.to_toml().unwrap();
+    assert!(
+        !SceneConfig::from_toml(&text)
+            .unwrap()
+            .tissue
+            .grading
+            .enabled
+    );
 }
 
 #[test]
@@ -266,12 +284,13 @@ fn the_documented_grading_meshes_as_stated() {
     let g = c.tissue.grading.grading().unwrap();
     assert_eq!(
         (g.fine_spacing_m, g.fine_half_width_m, g.fine_depth_m),
-        (0.004, 0.012, 0.12)
+        (0.007, 0.021, 0.126)
     );
     assert_eq!((g.growth_ratio, g.coarse_spacing_m), (1.25, 0.012));
     let grid = c.tissue.grid().unwrap();
-    assert_eq!(grid.cells(), [16, 16, 34]);
-    assert_eq!(c.tissue.node_count(), 10_115);
+    assert_eq!(grid.cells(), [12, 12, 20]);
+    assert_eq!(c.tissue.node_count(), 3549);
+    assert_eq!(c.tissue.mesh().unwrap().tets().len(), 17_280);
     // `cells` is ignored by a graded grid.
     let c2 =
         SceneConfig::from_toml_with_defaults(&format!("{GRADED}[tissue]\ncells = [1, 1, 1]\n"));
@@ -354,16 +373,17 @@ fn packaged_scenes_resolve_by_name_and_an_unknown_name_is_refused() {
         (0.0005, 30_000.0, [8, 8, 12])
     );
     assert!(packaged_scene_toml("thin-needle").is_some());
-    // `converged`: the default scene on the graded grid its header documents.
-    let converged = SceneConfig::packaged("converged").unwrap();
-    let grid = converged.tissue.grid().unwrap();
-    assert_eq!(grid.cells(), [12, 12, 20]);
-    assert_eq!(converged.tissue.node_count(), 3549);
-    assert_eq!(converged.tissue.mesh().unwrap().tets().len(), 17_280);
-    assert_eq!(converged.interaction.coupling_spacing_m, 0.0021);
-    assert_eq!(converged.needle, default().needle);
+    // `uniform-10mm`: the default scene on the uniform grid its header documents.
+    let uniform = SceneConfig::packaged("uniform-10mm").unwrap();
+    assert!(!uniform.tissue.grading.enabled);
+    assert_eq!(uniform.tissue.grid().unwrap().cells(), [10, 10, 14]);
+    assert_eq!(uniform.tissue.node_count(), 1815);
+    assert_eq!(uniform.tissue.mesh().unwrap().tets().len(), 8400);
+    assert_eq!(uniform.interaction.coupling_spacing_m, 0.003);
+    assert_eq!(uniform.simulation.tangent_max_rotation_rad, 0.005);
+    assert_eq!(uniform.needle, default().needle);
     assert_eq!(
-        (converged.tissue.young_pa, converged.tissue.size_m),
+        (uniform.tissue.young_pa, uniform.tissue.size_m),
         (default().tissue.young_pa, default().tissue.size_m)
     );
     let e = SceneConfig::packaged("thick-needle").unwrap_err();

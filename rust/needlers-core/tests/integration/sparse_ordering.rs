@@ -4,7 +4,9 @@
 use nalgebra::Vector3;
 use needlers_core::mesh::{box_mesh, BoxFace};
 use needlers_core::sparse::{nested_dissection, FactorKind, FactorOrdering};
-use needlers_core::tissue::{Material, Rayleigh, Tissue};
+use needlers_core::tissue::{Rayleigh, Tissue};
+
+use crate::tissue_support::TEST_FOAM;
 
 fn adjacency(n: usize, tets: &[[usize; 4]]) -> Vec<Vec<usize>> {
     let mut nb = vec![Vec::new(); n];
@@ -103,7 +105,7 @@ fn nested_dissection_and_amd_solve_alike() {
         for ordering in [FactorOrdering::Amd, FactorOrdering::NestedDissection] {
             let mut tissue = Tissue::with_factorization(
                 mesh.clone(),
-                Material::default(),
+                TEST_FOAM,
                 &fixed,
                 Rayleigh {
                     mass: 0.0,

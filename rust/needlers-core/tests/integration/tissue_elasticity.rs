@@ -6,9 +6,10 @@ use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
 use needlers_core::tissue::{Material, Prescribed, Rayleigh, StaticLoad, Tissue};
 
 use crate::random_support::Rng;
+use crate::tissue_support::TEST_FOAM;
 
 fn foam() -> Material {
-    Material::default()
+    TEST_FOAM
 }
 
 fn max_norm(v: &[Vector3<f64>]) -> f64 {

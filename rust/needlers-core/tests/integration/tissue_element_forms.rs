@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use needlers_core::tissue::{Material, TetElement};
 
 use crate::random_support::Rng;
+use crate::tissue_support::TEST_FOAM;
 
 fn max_abs(m: &Matrix3<f64>) -> f64 {
     m.iter().fold(0.0, |a, v| a.max(v.abs()))
@@ -27,7 +28,7 @@ fn closed_form_rotated_blocks_match_the_stored_stiffness() {
     for poisson in [0.0, 0.3, 0.45] {
         let material = Material {
             poisson,
-            ..Material::default()
+            ..TEST_FOAM
         };
         for _ in 0..50 {
             let e = element(&mut rng, &material);
@@ -55,7 +56,7 @@ fn closed_form_rotated_blocks_match_the_stored_stiffness() {
 #[test]
 fn stress_form_of_the_force_matches_the_stiffness_product() {
     let mut rng = Rng(0x0bad_cafe_1234_5678);
-    let material = Material::default();
+    let material = TEST_FOAM;
     for _ in 0..50 {
         let e = element(&mut rng, &material);
         let r = Rotation3::from_scaled_axis(3.0 * rng.vector()).into_inner();

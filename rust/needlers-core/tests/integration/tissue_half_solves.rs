@@ -5,9 +5,10 @@
 use nalgebra::{DMatrix, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace};
 use needlers_core::sparse::{FactorKind, FactorOrdering};
-use needlers_core::tissue::{Material, Rayleigh, Tissue};
+use needlers_core::tissue::{Rayleigh, Tissue};
 
 use crate::random_support::Rng;
+use crate::tissue_support::TEST_FOAM;
 
 /// A container-fixed foam block, deformed a little and assembled for one dynamic step.
 fn assembled(kind: FactorKind) -> Tissue {
@@ -20,15 +21,9 @@ fn assembled_with(kind: FactorKind, ordering: FactorOrdering) -> Tissue {
     for face in [BoxFace::ZMax, BoxFace::XMin, BoxFace::XMax] {
         fixed.extend(mesh.nodes_on_face(face, 1e-9));
     }
-    let mut tissue = Tissue::with_factorization(
-        mesh,
-        Material::default(),
-        &fixed,
-        Rayleigh::default(),
-        kind,
-        ordering,
-    )
-    .unwrap();
+    let mut tissue =
+        Tissue::with_factorization(mesh, TEST_FOAM, &fixed, Rayleigh::default(), kind, ordering)
+            .unwrap();
     let mut rng = Rng(0x1234_5678_9abc_def1);
     let x: Vec<Vector3<f64>> = tissue
         .positions()

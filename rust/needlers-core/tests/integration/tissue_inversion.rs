@@ -3,7 +3,9 @@
 
 use nalgebra::Vector3;
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
-use needlers_core::tissue::{Material, Rayleigh, Tissue};
+use needlers_core::tissue::{Rayleigh, Tissue};
+
+use crate::tissue_support::TEST_FOAM;
 
 /// Height of the single test tetrahedron (m).
 const H: f64 = 0.01;
@@ -18,7 +20,7 @@ fn single_tet() -> Tissue {
         Vector3::new(0.0, 0.0, H),
     ];
     let mesh = TetMesh::new(nodes, vec![[0, 1, 2, 3]]).unwrap();
-    Tissue::new(mesh, Material::default(), &[0, 1, 2], Rayleigh::default()).unwrap()
+    Tissue::new(mesh, TEST_FOAM, &[0, 1, 2], Rayleigh::default()).unwrap()
 }
 
 fn with_apex(tissue: &mut Tissue, apex: Vector3<f64>) {
@@ -106,7 +108,7 @@ fn block_on_floor(cells: usize) -> Tissue {
         mass: 20.0,
         stiffness: 0.01,
     };
-    Tissue::new(mesh, Material::default(), &fixed, rayleigh).unwrap()
+    Tissue::new(mesh, TEST_FOAM, &fixed, rayleigh).unwrap()
 }
 
 #[test]

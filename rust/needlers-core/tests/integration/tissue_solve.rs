@@ -8,6 +8,8 @@ use needlers_core::tissue::{
 };
 use needlers_core::NeedlersError;
 
+use crate::tissue_support::TEST_FOAM;
+
 /// Default foam block (100 x 100 x 140 mm), coarse grid; bottom and sides fixed.
 fn container(mesh: &TetMesh) -> Vec<usize> {
     let mut fixed = Vec::new();
@@ -52,7 +54,7 @@ fn rel_diff(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
 fn corotational_static_tends_to_linear_as_load_vanishes() {
     let (mesh, fixed) = foam_block([4, 4, 4]);
     let loads = [centre_load(&mesh, 1e-4), centre_load(&mesh, 0.1)];
-    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
     let mut diffs = Vec::new();
     for f in loads {
         let load = StaticLoad::forces(f);
@@ -83,8 +85,8 @@ fn corotational_static_is_rotation_invariant() {
     // A large load (millimetre displacements, ~6 % strain) so the co-rotational solve is truly nonlinear.
     let f = centre_load(&mesh, 2.0);
     let fq: Vec<_> = f.iter().map(|v| q * v).collect();
-    let mut a = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
-    let mut b = Tissue::new(rotated, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let mut a = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
+    let mut b = Tissue::new(rotated, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
     let ua = a
         .solve_static_corotational(&StaticLoad::forces(f), 1e-12, 200)
         .unwrap();
@@ -110,7 +112,7 @@ fn damped_block_under_load(newtons: f64) -> (Tissue, Vec<Vector3<f64>>, StaticSo
         mass: 0.1,
         stiffness: 0.02,
     };
-    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, rayleigh).unwrap();
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, rayleigh).unwrap();
     let stat = tissue
         .solve_static_corotational(&StaticLoad::forces(f.clone()), 1e-13, 200)
         .unwrap();
@@ -132,7 +134,7 @@ fn damped_dynamics_settle_to_the_static_solution() {
 fn quasi_static_steps_converge_to_the_static_solution() {
     let (mesh, fixed) = foam_block([2, 2, 3]);
     let f = centre_load(&mesh, 0.3);
-    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
     let stat = tissue
         .solve_static_corotational(&StaticLoad::forces(f.clone()), 1e-13, 200)
         .unwrap();
@@ -151,7 +153,7 @@ fn phased_step_matches_plain_step_and_corrections_move_positions() {
     let free_nodes = mesh.node_count() - fixed.len();
     let make = || {
         let (m, fx) = foam_block([2, 2, 2]);
-        Tissue::new(m, Material::default(), &fx, Rayleigh::default()).unwrap()
+        Tissue::new(m, TEST_FOAM, &fx, Rayleigh::default()).unwrap()
     };
     let (mut a, mut b) = (make(), make());
     assert_eq!(a.dof_count(), 3 * free_nodes);
@@ -196,7 +198,7 @@ fn divergence_is_reported_and_state_kept() {
     let (mesh, fixed) = foam_block([2, 2, 2]);
     // A load that crushes and inverts the block is not a divergence; one whose response overflows
     // to non-finite values is.
-    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
     let crushing = centre_load(tissue.mesh(), 1e5);
     tissue.step(0.01, &crushing).unwrap();
     assert!(tissue.inversion().inverted_elements > 0);
@@ -229,7 +231,7 @@ fn param_name(r: Result<Tissue, NeedlersError>) -> String {
 fn bad_inputs_are_rejected() {
     let (mesh, fixed) = foam_block([1, 1, 1]);
     let make = |m: Material, fx: &[usize], r: Rayleigh| Tissue::new(mesh.clone(), m, fx, r);
-    let ok = Material::default();
+    let ok = TEST_FOAM;
     let none = Rayleigh::default();
     for (m, name) in [
         (
@@ -380,14 +382,8 @@ fn lagged_tangent_settles_to_the_same_static_solution() {
 fn tangent_is_rebuilt_when_an_element_turns_past_the_tolerance() {
     let (mesh, fixed) = foam_block([2, 2, 3]);
     let f = centre_load(&mesh, 10.0);
-    let mut every = Tissue::new(
-        mesh.clone(),
-        Material::default(),
-        &fixed,
-        Rayleigh::default(),
-    )
-    .unwrap();
-    let mut lagged = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let mut every = Tissue::new(mesh.clone(), TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
+    let mut lagged = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
     lagged
         .set_tangent_refresh(TangentRefresh::from_tolerance(1e-3).unwrap())
         .unwrap();
@@ -422,7 +418,7 @@ fn bad_tangent_tolerance_is_refused() {
         TangentRefresh::EveryStep
     );
     let (mesh, fixed) = foam_block([2, 2, 2]);
-    let mut tissue = Tissue::new(mesh, Material::default(), &fixed, Rayleigh::default()).unwrap();
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
     let refused = tissue.set_tangent_refresh(TangentRefresh::WhenRotated {
         max_rotation_rad: -1.0,
     });
