@@ -4,10 +4,11 @@ With ``paths`` (user paths, :func:`needlers.paths.read_paths`) a third set, ``pa
 
 Every (controller, set, trajectory) insertion is one noise-free closed-loop run whose log (dataset
 columns) is stored as ``<out>/runs/<controller>-<set>-<id>.parquet`` (a user path's name adds a hash of
-its points, so an edited path file is simulated again). Runs are written atomically and
-kept across calls, so an interrupted evaluation resumes; a stored run counts only if it reads back with
-the dataset schema, one row per control step, ends at its trajectory's end point and carries the state
-after its last step (the final tip, which the metrics pair with the last target) in its metadata.
+its points, so an edited path file is simulated again). Workers return each run's rows; this process
+writes them atomically, and they are kept across calls, so an interrupted evaluation resumes; a stored run
+counts only if it reads back with the dataset schema, one row per control step, ends at its trajectory's
+end point and carries the state after its last step (the final tip, which the metrics pair with the last
+target) in its metadata.
 ``<out>/runs/_config.json`` records the resolved scene and the model checksum the runs were made with;
 other settings are refused unless ``overwrite=True``, which deletes the runs they invalidate (all for a new
 scene, the ELM runs for a new model).
@@ -194,23 +195,25 @@ class _Task:
     set_name: str
     trajectory: dict[str, Any]
     scene_toml: str
-    model_path: str
+    # The network for the ELM controller (None for the inverse one): sent with the task, so a worker needs
+    # no access to the model's files.
+    model: ELMRegressor | None
     path: str
 
 
-_MODELS: dict[str, ELMRegressor] = {}
+@dataclass(frozen=True)
+class _Outcome:
+    path: str
+    rows: pl.DataFrame | None
+    final_state: dict[str, Any]
+    error: str | None
 
 
-def _run_task(task: _Task) -> tuple[_Task, str | None]:
-    """Worker body: one insertion, written atomically; an exception becomes a recorded failure."""
+def _run_task(task: _Task) -> _Outcome:
+    """Worker body: one insertion, its rows and final state; an exception becomes a recorded failure."""
     try:
         trajectory = Trajectory.from_dict(task.trajectory)
-        if task.controller == "elm":
-            if task.model_path not in _MODELS:
-                _MODELS[task.model_path] = ELMRegressor.load(task.model_path)
-            controller: Any = ElmController(_MODELS[task.model_path])
-        else:
-            controller = "inverse"
+        controller: Any = ElmController(task.model) if task.model is not None else "inverse"
         state: dict[str, Any] = {}
 
         def keep_final(sim: Simulator, report: StepReport, row: dict[str, Any]) -> None:
@@ -220,10 +223,20 @@ def _run_task(task: _Task) -> tuple[_Task, str | None]:
         frame = run_insertion(
             trajectory, scene_toml=task.scene_toml, controller=controller, on_report=keep_final
         )
-        _write_run(Path(task.path), frame, state)
     except Exception as error:  # one failing run must not stop the others
-        return task, f"{type(error).__name__}: {error}"
-    return task, None
+        return _Outcome(task.path, None, {}, f"{type(error).__name__}: {error}")
+    return _Outcome(task.path, frame, state, None)
+
+
+def _store(outcome: _Outcome) -> str | None:
+    """Write the outcome's run file; why there is none (the run's or the write's error), else ``None``."""
+    if outcome.rows is None:
+        return outcome.error
+    try:
+        _write_run(Path(outcome.path), outcome.rows, outcome.final_state)
+    except Exception as error:  # a run that cannot be written is that run's failure
+        return f"{type(error).__name__}: {error}"
+    return None
 
 
 def _write_run(path: Path, frame: pl.DataFrame, final_state: dict[str, Any]) -> None:
@@ -293,7 +306,7 @@ def _check_config(runs: Path, config: dict[str, Any], overwrite: bool) -> None:
     path.write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
 
 
-def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[tuple[_Task, str | None]]:
+def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[_Outcome]:
     return as_finished(_run_task, tasks, workers, on_loss="finished runs are kept, so rerunning resumes")
 
 
@@ -470,7 +483,9 @@ def evaluate(
         for controller in chosen
     ]
     tasks = [
-        _Task(controller, set_name, t.to_dict(), scene_text, str(model_path), str(path))
+        _Task(
+            controller, set_name, t.to_dict(), scene_text, model if controller == "elm" else None, str(path)
+        )
         for controller, set_name, t, path in planned
         if not _valid_run(path, t, steps_for(t, sim))
     ]
@@ -479,10 +494,11 @@ def evaluate(
     if on_run is not None:
         on_run(done, len(planned))
     failures: list[tuple[str, str]] = []
-    for task, error in _outcomes(tasks, workers):
+    for outcome in _outcomes(tasks, workers):
         done += 1
+        error = _store(outcome)
         if error is not None:
-            failures.append((Path(task.path).name, error))
+            failures.append((Path(outcome.path).name, error))
         if on_run is not None:
             on_run(done, len(planned))
 

@@ -5,7 +5,8 @@ on the number of workers or on the order in which trajectories finish. With a
 :class:`~needlers.dataset.randomisation.Randomisation` each trajectory also draws its own scene
 parameters from the seed, simulates with them and records them in its shard and the manifest. Workers
 are separate processes started with the ``spawn`` method (safe with the native core's threads);
-``workers=1`` runs inline.
+``workers=1`` runs inline. Workers simulate and return the rows; this process writes every shard and the
+manifest.
 """
 
 from __future__ import annotations
@@ -140,7 +141,6 @@ class _Task:
     scene_toml: str
     noise_m: float
     seed: int
-    folder: str
     # The trajectory's drawn scene parameters (already in ``scene_toml``), logged as columns.
     parameters: tuple[tuple[str, float], ...] = ()
 
@@ -148,7 +148,7 @@ class _Task:
 @dataclass(frozen=True)
 class _Outcome:
     trajectory_id: int
-    record: ShardRecord | None
+    rows: pl.DataFrame | None
     error: str | None
 
 
@@ -164,7 +164,7 @@ def _check_rows(frame: pl.DataFrame, trajectory: Trajectory) -> None:
 
 
 def _run_trajectory(task: _Task) -> _Outcome:
-    """Worker body: simulate one trajectory and write its shard; errors become a recorded failure."""
+    """Worker body: simulate one trajectory and return its checked rows; errors become a recorded failure."""
     trajectory = Trajectory.from_dict(task.trajectory)
     try:
         frame = task.runner(trajectory, scene_toml=task.scene_toml, noise_m=task.noise_m, seed=task.seed)
@@ -174,10 +174,19 @@ def _run_trajectory(task: _Task) -> _Outcome:
                 frame.with_columns(pl.lit(v, dtype=pl.Float64).alias(n) for n, v in task.parameters)
             )
         _check_rows(frame, trajectory)
-        record = write_shard(Path(task.folder), trajectory.trajectory_id, frame)
     except Exception as error:  # one failing trajectory must not stop the others
         return _Outcome(trajectory.trajectory_id, None, f"{type(error).__name__}: {error}")
-    return _Outcome(trajectory.trajectory_id, record, None)
+    return _Outcome(trajectory.trajectory_id, frame, None)
+
+
+def _store(folder: Path, outcome: _Outcome) -> ShardRecord | str:
+    """The outcome's shard written into ``folder`` (its record), or why there is none."""
+    if outcome.rows is None:
+        return str(outcome.error)
+    try:
+        return write_shard(folder, outcome.trajectory_id, outcome.rows)
+    except Exception as error:  # a shard that cannot be written is that trajectory's failure
+        return f"{type(error).__name__}: {error}"
 
 
 def _remove_dataset_files(folder: Path) -> None:
@@ -389,7 +398,6 @@ def _generate_locked(
             scene_with(scene_text, drawn[t.trajectory_id]) if t.trajectory_id in drawn else scene_text,
             float(noise_m),
             trajectory_seed(seed, t.trajectory_id),
-            str(folder),
             tuple(drawn.get(t.trajectory_id, {}).items()),
         )
         for t in chosen
@@ -400,11 +408,12 @@ def _generate_locked(
     with _progress(progress, console) as bar:
         task_id = bar.add_task("generating", total=len(chosen), completed=reused, rate="")
         for outcome in _outcomes(tasks, workers):
-            if outcome.record is not None:
-                shards[outcome.trajectory_id] = outcome.record
-                new_rows += outcome.record.rows
+            stored = _store(folder, outcome)
+            if isinstance(stored, ShardRecord):
+                shards[outcome.trajectory_id] = stored
+                new_rows += stored.rows
             else:
-                failures[outcome.trajectory_id] = str(outcome.error)
+                failures[outcome.trajectory_id] = stored
             save()
             elapsed = max(time.perf_counter() - started, 1e-9)
             bar.update(task_id, advance=1, rate=f"{new_rows / elapsed:,.0f} samples/s")
