@@ -1,8 +1,10 @@
-"""The process pool behind ``generate``, ``evaluate`` and DAgger: one function over many tasks.
+"""The batch layer behind ``generate``, ``evaluate`` and DAgger: one function over many tasks.
 
-Workers are started with the ``spawn`` method (safe with the native core's threads); ``workers=1`` runs
-inline. On Linux each worker asks the kernel for SIGTERM when its parent dies, so a killed ``generate`` or
-``evaluate`` (even ``kill -9``) does not leave workers running and writing.
+By default a process pool on this machine: workers are started with the ``spawn`` method (safe with the
+native core's threads); ``workers=1`` runs inline. On Linux each worker asks the kernel for SIGTERM when
+its parent dies, so a killed ``generate`` or ``evaluate`` (even ``kill -9``) does not leave workers
+running. A :class:`~needlers.backend.Backend` of ``ray`` runs the tasks on Ray instead
+(:mod:`needlers._ray`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import TypeVar
 
+from needlers.backend import Backend, as_backend
 from needlers.errors import DatasetError
 
 __all__ = ["as_finished"]
@@ -37,13 +40,24 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
-def as_finished(function: Callable[[T], R], tasks: Sequence[T], workers: int, *, on_loss: str) -> Iterator[R]:
-    """``function(task)`` for every task, yielded as each finishes, from ``workers`` processes.
+def as_finished(
+    function: Callable[[T], R], tasks: Sequence[T], workers: int | Backend, *, on_loss: str
+) -> Iterator[R]:
+    """``function(task)`` for every task, yielded as each finishes, from ``workers`` processes (or on the
+    :class:`~needlers.backend.Backend` given).
 
-    A worker that dies (killed, out of memory, unable to start) raises :class:`DatasetError`, whose message
-    ends with ``on_loss`` (what is kept, what a rerun does). Closing the iterator cancels what has not
-    started.
+    A worker that dies (killed, out of memory, unable to start; on Ray, a lost worker or node once Ray's
+    retries are spent) raises :class:`DatasetError`, whose message ends with ``on_loss`` (what is kept,
+    what a rerun does). An exception raised by ``function`` itself is raised here. Closing the iterator
+    cancels what has not finished (the local pool lets the running tasks end).
     """
+    backend = as_backend(workers)
+    if backend.name == "ray":
+        from needlers import _ray
+
+        yield from _ray.as_finished(function, tasks, backend, on_loss=on_loss)
+        return
+    workers = int(backend.workers or 1)
     if workers == 1 or len(tasks) <= 1:
         for task in tasks:
             yield function(task)

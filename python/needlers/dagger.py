@@ -18,8 +18,8 @@ then: those are the states the learner most needs labels for.
 The curves are a departure from the paper, which trained on straight insertions only: a learner fitted on
 straight lines meets, on curves, lateral errors and effector positions its straight data never showed the
 teacher's answer for, and rolling it out on curves (never the evaluation's) asks the teacher exactly there.
-Rollouts run in ``workers`` processes; results are gathered in a fixed order, so any worker count gives
-the same model.
+Rollouts run in ``workers`` processes (or on Ray, :mod:`needlers.backend`); results are gathered in a fixed
+order, so any worker count and either backend give the same model.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ import polars as pl
 
 from needlers._arrays import integer
 from needlers._pool import as_finished
+from needlers.backend import Backend, as_backend
 from needlers.dataset.schema import COLUMNS, INPUT_COLUMNS
 from needlers.elm import ELMRegressor
 from needlers.errors import InvalidParameterError, NeedlersError, SceneMismatchError
@@ -123,7 +124,7 @@ def _labelled_rollout(task: _Rollout) -> tuple[int, pl.DataFrame, str | None]:
 
 
 def _rollouts(
-    tasks: Sequence[_Rollout], workers: int, on_done: Callable[[int], None]
+    tasks: Sequence[_Rollout], workers: int | Backend, on_done: Callable[[int], None]
 ) -> list[tuple[pl.DataFrame, str | None]]:
     """Every task's outcome, in task order (so the model does not depend on ``workers``)."""
     outcomes: dict[int, tuple[pl.DataFrame, str | None]] = {}
@@ -164,7 +165,7 @@ def train_with_dagger(
     scene_toml: str | None = None,
     seed: int = 0,
     test_fraction: float = 0.1,
-    workers: int = 1,
+    workers: int | Backend = 1,
     on_round: Callable[[DaggerRound], None] | None = None,
     on_rollout: Callable[[int, int, int], None] | None = None,
     test_trajectories: Collection[int] | None = None,
@@ -172,7 +173,8 @@ def train_with_dagger(
     """Train with ``recipe`` on the dataset, then run ``rounds`` rounds of data aggregation (module notes).
 
     ``trajectories`` caps the straight rollouts per round, ``curves`` adds that many exploration curves
-    per round (at most :data:`MAX_ROUNDS` rounds and 10 000 curves); ``workers`` processes run them;
+    per round (at most :data:`MAX_ROUNDS` rounds and 10 000 curves); ``workers`` processes run them (or
+    the :class:`~needlers.backend.Backend` given: Ray);
     ``scene_toml`` (default: the dataset's scene) must be the dataset's scene. ``on_round(round)``
     reports each finished round, ``on_rollout(round, done, total)`` each rollout. ``test_trajectories``
     holds those trajectories out as the test rows instead of the recipe's seeded split. The result's
@@ -183,7 +185,7 @@ def train_with_dagger(
     if trajectories is not None:
         integer("trajectories", trajectories, minimum=1)
     integer("curves", curves, minimum=0, maximum=MAX_TRAJECTORIES)
-    integer("workers", workers, minimum=1)
+    as_backend(workers)
     check_settings(recipe, seed=seed, test_fraction=test_fraction)
     if rounds > 0 and recipe.input_columns != INPUT_COLUMNS:
         raise InvalidParameterError(

@@ -14,6 +14,8 @@ from :class:`ValueError`, numerical failures from :class:`RuntimeError`, so gene
     - ``SolverError`` (``RuntimeError``): a factorisation or linear solve failed (e.g. a singular system).
     - ``DivergenceError`` (``RuntimeError``): a simulation produced non-finite values (inverted foam
       elements are counted in ``StepReport.tissue_inverted_elements``, not an error).
+    - ``BackendError`` (``RuntimeError``): a batch's distributed backend cannot be used (Ray is not
+      installed, the cluster cannot be joined, a node runs another needlers version).
 
 Warnings derive from :class:`NeedlersWarning` (``UserWarning``); the CLI prints them as ``warning: ...``.
 """
@@ -53,6 +55,10 @@ class DivergenceError(NeedlersError, RuntimeError):
     """A simulation diverged; the message says where."""
 
 
+class BackendError(NeedlersError, RuntimeError):
+    """The backend a batch was asked to run on cannot be used; the message says why and what to do."""
+
+
 class NeedlersWarning(UserWarning):
     """Base class of every needlers warning."""
 
@@ -62,6 +68,7 @@ class SceneMismatchWarning(NeedlersWarning):
 
 
 __all__ = [
+    "BackendError",
     "ConfigError",
     "DatasetError",
     "DivergenceError",

@@ -4,11 +4,11 @@ With ``paths`` (user paths, :func:`needlers.paths.read_paths`) a third set, ``pa
 
 Every (controller, set, trajectory) insertion is one noise-free closed-loop run whose log (dataset
 columns) is stored as ``<out>/runs/<controller>-<set>-<id>.parquet`` (a user path's name adds a hash of
-its points, so an edited path file is simulated again). Workers return each run's rows; this process
-writes them atomically, and they are kept across calls, so an interrupted evaluation resumes; a stored run
-counts only if it reads back with the dataset schema, one row per control step, ends at its trajectory's
-end point and carries the state after its last step (the final tip, which the metrics pair with the last
-target) in its metadata.
+its points, so an edited path file is simulated again). Workers (this machine's processes or a Ray
+cluster's, :mod:`needlers.backend`) return each run's rows; this process writes them atomically, and they
+are kept across calls, so an interrupted evaluation resumes; a stored run counts only if it reads back with
+the dataset schema, one row per control step, ends at its trajectory's end point and carries the state
+after its last step (the final tip, which the metrics pair with the last target) in its metadata.
 ``<out>/runs/_config.json`` records the resolved scene and the model checksum the runs were made with;
 other settings are refused unless ``overwrite=True``, which deletes the runs they invalidate (all for a new
 scene, the ELM runs for a new model).
@@ -38,6 +38,7 @@ import pyarrow.parquet as pq
 
 from needlers import __version__
 from needlers._pool import as_finished
+from needlers.backend import Backend, as_backend
 from needlers.dataset.generate import default_trajectories
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_problems
 from needlers.elm import ELMRegressor
@@ -306,7 +307,7 @@ def _check_config(runs: Path, config: dict[str, Any], overwrite: bool) -> None:
     path.write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
 
 
-def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[_Outcome]:
+def _outcomes(tasks: Sequence[_Task], workers: int | Backend) -> Iterator[_Outcome]:
     return as_finished(_run_task, tasks, workers, on_loss="finished runs are kept, so rerunning resumes")
 
 
@@ -428,7 +429,7 @@ def evaluate(
     model_path: str | Path,
     *,
     scene_toml: str | None = None,
-    workers: int = 2,
+    workers: int | Backend = 2,
     out: str | Path = "results",
     straight_grid: tuple[int, int] | None = None,
     curved_count: int | None = None,
@@ -445,14 +446,14 @@ def evaluate(
     ``controllers`` is a non-empty subset of :data:`CONTROLLERS` (``("elm",)`` evaluates only the model, for
     example a second model next to an evaluation that already ran the inverse controller). ``paths``: user
     paths (or any trajectories, distinct ids) evaluated as the set :data:`PATH_SET`, checked against the
-    scene.
+    scene. ``workers``: processes on this machine, or a :class:`~needlers.backend.Backend` (Ray); the run
+    files are written here either way.
     ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done). A model
     trained on another scene is refused (:class:`~needlers.errors.SceneMismatchError`, ``scene_label``
     naming the evaluation's scene) unless ``allow_scene_mismatch``, which downgrades it to a warning.
     """
     started = time.perf_counter()
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+    as_backend(workers)
     chosen = check_controllers(controllers)
     model = ELMRegressor.load(model_path, parameter="model_path")
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from needlers.backend import Backend, as_backend
 from needlers.comparison import Entry, comparison_markdown
 from needlers.dagger import train_with_dagger
 from needlers.dataset.generate import GenerateSummary, generate
@@ -108,7 +109,11 @@ def _stored_test_rmse(model_path: Path) -> float | None:
 
 
 def _train(
-    data_folder: Path, model_path: Path, training: Training, workers: int, say: Callable[[str], None]
+    data_folder: Path,
+    model_path: Path,
+    training: Training,
+    workers: int | Backend,
+    say: Callable[[str], None],
 ) -> TrainedModel:
     """Train ``training`` on the dataset (DAgger on the dataset's own scene), or keep a current model."""
     checksum = manifest_checksum(load_manifest(data_folder))
@@ -156,7 +161,7 @@ def _header(
 def reproduce(
     out: str | Path = "results",
     *,
-    workers: int = 2,
+    workers: int | Backend = 2,
     quick: bool = False,
     dataset: str | Path | None = None,
     scene_toml: str | None = None,
@@ -172,9 +177,11 @@ def reproduce(
     (``datasets/straight-quick`` with ``quick``); a dataset folder made with another configuration is
     refused unless ``overwrite=True``, which regenerates it;
     ``on_stage(message)`` reports each stage; ``on_run`` is passed to the evaluation; ``progress``
-    shows the dataset generation's progress bar.
+    shows the dataset generation's progress bar. ``workers``: processes on this machine, or a
+    :class:`~needlers.backend.Backend` (Ray) for every stage's simulations.
     """
     started = time.perf_counter()
+    as_backend(workers)
     say = on_stage if on_stage is not None else (lambda message: None)
     if quick and scene_toml is not None:
         raise InvalidParameterError(

@@ -5,8 +5,9 @@ on the number of workers or on the order in which trajectories finish. With a
 :class:`~needlers.dataset.randomisation.Randomisation` each trajectory also draws its own scene
 parameters from the seed, simulates with them and records them in its shard and the manifest. Workers
 are separate processes started with the ``spawn`` method (safe with the native core's threads);
-``workers=1`` runs inline. Workers simulate and return the rows; this process writes every shard and the
-manifest.
+``workers=1`` runs inline; a :class:`~needlers.backend.Backend` runs them on Ray instead. Workers simulate
+and return the rows; this process writes every shard and the manifest, so the dataset folder needs to be
+on this machine only.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from rich.progress import (
 from needlers import __version__
 from needlers._arrays import flag, integer, positive, shown
 from needlers._pool import as_finished
+from needlers.backend import Backend, as_backend
 from needlers.dataset.lock import LOCK_NAME, writer_lock
 from needlers.dataset.manifest import (
     CONTROLLER,
@@ -246,7 +248,7 @@ def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool)
     return keep
 
 
-def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[_Outcome]:
+def _outcomes(tasks: Sequence[_Task], workers: int | Backend) -> Iterator[_Outcome]:
     return as_finished(
         _run_trajectory,
         tasks,
@@ -269,10 +271,12 @@ def _progress(enabled: bool, console: Console) -> Progress:
     )
 
 
-def _check_settings(noise_m: float, seed: int, workers: int, overwrite: bool, progress: bool) -> None:
+def _check_settings(
+    noise_m: float, seed: int, workers: int | Backend, overwrite: bool, progress: bool
+) -> None:
     positive("noise_m", noise_m, allow_zero=True)
     integer("seed", seed, minimum=0)
-    integer("workers", workers, minimum=1)
+    as_backend(workers)
     flag("overwrite", overwrite)
     flag("progress", progress)
 
@@ -316,7 +320,7 @@ def generate(
     noise_m: float = 0.00025,
     seed: int = 0,
     scene_toml: str | None = None,
-    workers: int = 2,
+    workers: int | Backend = 2,
     overwrite: bool = False,
     runner: Runner | None = None,
     progress: bool = True,
@@ -330,7 +334,9 @@ def generate(
     on the target per axis and step; ``seed`` the base seed; ``scene_toml`` overrides the built-in scene.
     Rerunning with the same configuration keeps intact shards and redoes missing or damaged ones; a
     folder made with another configuration is refused unless ``overwrite=True``. ``runner`` defaults to
-    ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``.
+    ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``
+    (and importable on every node with a Ray backend). ``workers``: processes on this machine, or a
+    :class:`~needlers.backend.Backend` (Ray); the shards are written here either way.
     ``randomisation``: per-trajectory scene parameters drawn from ``seed`` (module notes).
     """
     started = time.perf_counter()
@@ -369,7 +375,7 @@ def _generate_locked(
     chosen: Sequence[Trajectory],
     configuration: Configuration,
     runner: Runner,
-    workers: int,
+    workers: int | Backend,
     overwrite: bool,
     progress: bool,
     started: float,

@@ -28,11 +28,12 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from needlers.backend import Backend, as_backend
 from needlers.dagger import train_with_dagger
 from needlers.dataset.generate import default_trajectories, generate
 from needlers.dataset.randomisation import scene_values, with_scene_parameters
 from needlers.elm import ELMRegressor
-from needlers.errors import DatasetError, InvalidParameterError, SceneMismatchWarning
+from needlers.errors import DatasetError, SceneMismatchWarning
 from needlers.evaluate import SETS, EvaluationSummary, evaluate
 from needlers.recipes import Recipe, resolve_recipe
 from needlers.scenes import resolve_scene
@@ -108,7 +109,7 @@ class _Study:
         self,
         grid: StudyGrid,
         out: Path,
-        workers: int,
+        workers: int | Backend,
         on_stage: Callable[[str], None],
         on_run: Callable[[int, int], None] | None,
     ) -> None:
@@ -310,7 +311,7 @@ def run_study(
     grid: StudyGrid,
     out: str | Path,
     *,
-    workers: int = 2,
+    workers: int | Backend = 2,
     on_stage: Callable[[str], None] | None = None,
     on_cell: Callable[[CellOutcome], None] | None = None,
     on_run: Callable[[int, int], None] | None = None,
@@ -318,11 +319,11 @@ def run_study(
     """Run (or resume) the study ``grid`` into ``out`` (layout in the module notes) and write its report.
 
     ``on_stage(message)`` reports datasets and training steps, ``on_cell(outcome)`` each cell as it
-    finishes or is found finished, ``on_run(done, total)`` a cell's closed-loop runs.
+    finishes or is found finished, ``on_run(done, total)`` a cell's closed-loop runs. ``workers``:
+    processes on this machine, or a :class:`~needlers.backend.Backend` (Ray) for every simulation.
     """
     started = time.perf_counter()
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+    as_backend(workers)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     say = on_stage if on_stage is not None else (lambda message: None)
