@@ -14,7 +14,7 @@ import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import TypeVar
@@ -42,7 +42,7 @@ def _die_with_parent(parent_pid: int) -> None:
 
 def as_finished(
     function: Callable[[T], R], tasks: Sequence[T], workers: int | Backend, *, on_loss: str
-) -> Iterator[R]:
+) -> Generator[R, None, None]:
     """``function(task)`` for every task, yielded as each finishes, from ``workers`` processes (or on the
     :class:`~needlers.backend.Backend` given).
 

@@ -12,7 +12,7 @@ import importlib.util
 import logging
 import os
 import socket
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from contextlib import suppress
 from itertools import islice
 from typing import Any, TypeVar
@@ -112,7 +112,7 @@ def _call(function: Callable[[T], R], task: T, version: str) -> R:
 
 def as_finished(
     function: Callable[[T], R], tasks: Sequence[T], backend: Backend, *, on_loss: str
-) -> Iterator[R]:
+) -> Generator[R, None, None]:
     """:func:`needlers._pool.as_finished` on Ray: one task per CPU, at most ``backend.workers`` in flight
     when set, results yielded as each finishes; closing the iterator cancels the tasks not yet returned."""
     global _remote_call

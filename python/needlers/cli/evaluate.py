@@ -17,6 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP, parse_grid
 from needlers.errors import InvalidParameterError
@@ -59,12 +60,15 @@ def print_results(console: Console, summary: EvaluationSummary) -> None:
 
 
 def evaluate(
+    ctx: typer.Context,
     model: Annotated[Path, typer.Option(help="Saved ELM (<path>.npz + <path>.json).")],
     scene: Annotated[
         Path | None,
         typer.Option(help=SCENE_HELP),
     ] = None,
-    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    workers: Annotated[int, typer.Option(help=WORKERS_HELP)] = 2,
+    backend: Annotated[BackendName, typer.Option(help=BACKEND_HELP)] = "local",
+    address: Annotated[str | None, typer.Option(metavar="ADDRESS", help=ADDRESS_HELP)] = None,
     out: Annotated[Path, typer.Option(help="Results folder (runs/ inside it is kept for resuming).")] = Path(
         "results"
     ),
@@ -111,13 +115,14 @@ def evaluate(
     console = Console()
     progress, on_run = progress_bar(console)
     with exit_on_error(aliases={**MODEL_RUN_FLAGS, "path": "--paths"}):
+        chosen = chosen_backend(ctx, backend, address, workers)
         scene_text = read_scene_file(scene) if scene is not None else None
         path_set = read_paths(paths, scene_toml=scene_text) if paths is not None else []
         with progress:
             summary = run_evaluate(
                 model,
                 scene_toml=scene_text,
-                workers=workers,
+                workers=chosen,
                 out=out,
                 straight_grid=counts,
                 curved_count=curved_count,

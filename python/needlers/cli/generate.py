@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from needlers.cli._applies import refuse_unused
+from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP, parse_grid
 from needlers.dataset.generate import dataset_folder, default_trajectories, resolve_scene_toml
@@ -60,7 +61,9 @@ def generate(
         Path | None,
         typer.Option(help=SCENE_HELP),
     ] = None,
-    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    workers: Annotated[int, typer.Option(help=WORKERS_HELP)] = 2,
+    backend: Annotated[BackendName, typer.Option(help=BACKEND_HELP)] = "local",
+    address: Annotated[str | None, typer.Option(metavar="ADDRESS", help=ADDRESS_HELP)] = None,
     out: Annotated[Path | None, typer.Option(help="Output folder (default datasets/<name>).")] = None,
     overwrite: Annotated[
         bool, typer.Option("--overwrite", help="Replace a folder made with another configuration.")
@@ -87,6 +90,7 @@ def generate(
     counts = parse_grid(grid, "--grid")
     randomisation = _randomisation(randomise or [])
     with exit_on_error():
+        chosen = chosen_backend(ctx, backend, address, workers)
         scene_text = read_scene_file(scene) if scene is not None else None
         trajectories = None
         if counts is not None or depth_mm is not None:
@@ -101,7 +105,7 @@ def generate(
             noise_m=noise_mm * 1e-3,
             seed=seed,
             scene_toml=scene_text,
-            workers=workers,
+            workers=chosen,
             overwrite=overwrite,
             randomisation=randomisation,
         )

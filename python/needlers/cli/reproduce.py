@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
+from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP
 from needlers.cli.evaluate import print_results, progress_bar
@@ -17,10 +18,13 @@ from needlers.training import PAPER_TEST_RMSE_MM
 
 
 def reproduce(
+    ctx: typer.Context,
     out: Annotated[Path, typer.Option(help="Results folder (model, runs, tables and plots).")] = Path(
         "results"
     ),
-    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    workers: Annotated[int, typer.Option(help=WORKERS_HELP)] = 2,
+    backend: Annotated[BackendName, typer.Option(help=BACKEND_HELP)] = "local",
+    address: Annotated[str | None, typer.Option(metavar="ADDRESS", help=ADDRESS_HELP)] = None,
     quick: Annotated[
         bool,
         typer.Option("--quick", help="Coarse mesh, 3x2 shallow trajectories and 4 curves: a smoke test."),
@@ -55,7 +59,7 @@ def reproduce(
     with exit_on_error(cleanup=progress.stop):
         summary = run_reproduce(
             out,
-            workers=workers,
+            workers=chosen_backend(ctx, backend, address, workers),
             quick=quick,
             dataset=dataset,
             scene_toml=read_scene_file(scene) if scene is not None else None,

@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 
 from needlers.cli._applies import refuse_unused
+from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli.evaluate import progress_bar
 from needlers.study import DEFAULT_STUDY, QUICK_STUDY, CellOutcome, load_grid, run_study
@@ -45,7 +46,9 @@ def study(
         Path | None,
         typer.Option(help="Output folder (default: studies/default, or studies/quick with --quick)."),
     ] = None,
-    workers: Annotated[int, typer.Option(help="Worker processes (1 = run inline).")] = 2,
+    workers: Annotated[int, typer.Option(help=WORKERS_HELP)] = 2,
+    backend: Annotated[BackendName, typer.Option(help=BACKEND_HELP)] = "local",
+    address: Annotated[str | None, typer.Option(metavar="ADDRESS", help=ADDRESS_HELP)] = None,
 ) -> None:
     """Train, score and roll out every cell of a study grid (network size, activation, target noise, data
     size, DAgger rounds, tissue elasticity); writes study.parquet, study.md, sweeps.png and transfer.png.
@@ -64,12 +67,13 @@ def study(
         update_bar(done, total)
 
     with exit_on_error(cleanup=progress.stop, aliases={"study_file": "STUDY_FILE"}):
+        chosen = chosen_backend(ctx, backend, address, workers)
         grid = load_grid(QUICK_STUDY if quick else (study_file or DEFAULT_STUDY))
         folder = out if out is not None else Path("studies") / ("quick" if quick else "default")
         summary = run_study(
             grid,
             folder,
-            workers=workers,
+            workers=chosen,
             on_stage=lambda message: console.print(message, highlight=False, markup=False),
             on_cell=lambda outcome: console.print(_cell_line(outcome), highlight=False, markup=False),
             on_run=on_run,

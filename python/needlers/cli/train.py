@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from needlers.cli._applies import refuse_unused
+from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP
 from needlers.dagger import DaggerRound, train_with_dagger
@@ -126,7 +127,11 @@ def train(
             min=0,
         ),
     ] = 0,
-    workers: Annotated[int, typer.Option(help="DAgger rollout processes (1 = run inline).", min=1)] = 2,
+    workers: Annotated[int, typer.Option(help=f"DAgger rollouts: {WORKERS_HELP}", min=1)] = 2,
+    backend: Annotated[BackendName, typer.Option(help=f"DAgger rollouts: {BACKEND_HELP}")] = "local",
+    address: Annotated[
+        str | None, typer.Option(metavar="ADDRESS", help=f"DAgger rollouts: {ADDRESS_HELP}")
+    ] = None,
     scene: Annotated[
         Path | None,
         typer.Option(help=f"DAgger rollouts: {SCENE_HELP} Must be the dataset's scene (the default)."),
@@ -144,7 +149,8 @@ def train(
     """Train the ELM command predictor and report train/test RMSE per axis."""
     if dagger_rounds == 0:
         why = "without --dagger-rounds N > 0 (no DAgger rollouts)"
-        refuse_unused(ctx, dict.fromkeys(("dagger_trajectories", "dagger_curves", "workers", "scene"), why))
+        unused = ("dagger_trajectories", "dagger_curves", "workers", "backend", "address", "scene")
+        refuse_unused(ctx, dict.fromkeys(unused, why))
     console = Console()
 
     def on_round(outcome: DaggerRound) -> None:
@@ -171,6 +177,7 @@ def train(
             clip_inputs=clip_inputs,
             scene_inputs=tuple(scene_inputs) if scene_inputs else None,
         )
+        chosen = chosen_backend(ctx, backend, address, workers) if dagger_rounds else workers
         if dagger_rounds == 0:
             result = train_recipe(dataset_folder, recipe, seed=seed, test_fraction=test_fraction)
         else:
@@ -180,7 +187,7 @@ def train(
                 rounds=dagger_rounds,
                 trajectories=dagger_trajectories,
                 curves=dagger_curves,
-                workers=workers,
+                workers=chosen,
                 scene_toml=None if scene is None else read_scene_file(scene),
                 seed=seed,
                 test_fraction=test_fraction,
