@@ -114,6 +114,15 @@ def test_evaluate_and_dagger_give_the_pool_s_results_on_ray(tmp_path: Path) -> N
     np.testing.assert_array_equal(pool_model.output_weights, ray_model.output_weights)
 
 
+def test_an_address_nothing_answers_at_fails_at_once(tmp_path: Path) -> None:
+    started = time.monotonic()
+    args = ["generate", "--out", str(tmp_path / "d"), "--backend", "ray", "--address", "127.0.0.1:1"]
+    result = runner.invoke(app, args)  # port 1 of this machine: nothing listens there
+    assert result.exit_code == 1, result.output
+    assert "could not join the Ray cluster at --address '127.0.0.1:1': nothing answers" in result.output
+    assert time.monotonic() - started < 30.0
+
+
 @pytest.mark.parametrize("command", ["generate", "evaluate", "reproduce", "study", "train"])
 def test_address_without_the_ray_backend_is_refused(command: str, tmp_path: Path) -> None:
     before = {"evaluate": ["--model", str(tmp_path / "m")], "train": [str(tmp_path)]}.get(command, [])

@@ -26,6 +26,8 @@ R = TypeVar("R")
 #: Times Ray runs a task again whose worker process or node was lost (an error in the task itself is not
 #: retried: it would fail the same way).
 RETRIES = 3
+#: How long joining a cluster waits for its address to answer before giving up, in seconds.
+CONNECT_TIMEOUT_S = 10.0
 
 # What this process's own ``ray.init`` was called with (address, CPUs), or None.
 _joined: tuple[str | None, int | None] | None = None
@@ -51,11 +53,35 @@ def _first_line(error: BaseException) -> str:
     return f"{type(error).__name__}: {lines[0] if lines else ''}"
 
 
+def _unreachable(address: str) -> str | None:
+    """Why nothing answers at a ``HOST:PORT`` or ``ray://HOST:PORT`` address (``None``: something does, or
+    the address is another form, such as ``auto``). Ray itself retries an unreachable address for minutes."""
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        return None
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
+            return None
+    except OSError as error:
+        return f"nothing answers there within {CONNECT_TIMEOUT_S:g} s ({_first_line(error)})"
+
+
+def _join_error(address: str, why: str) -> BackendError:
+    return BackendError(
+        f"could not join the Ray cluster at `address` {address!r}: {why}; expected the address of a running "
+        "cluster: 'auto' on one of its nodes, HOST:6379 or ray://HOST:10001"
+    )
+
+
 def connect(backend: Backend) -> Any:
     """The ``ray`` module, connected as ``backend`` says (module notes)."""
     global _joined
     ray = _import_ray()
     wanted = (backend.address, backend.workers if backend.address is None else None)
+    if backend.address is not None and _joined != wanted:
+        problem = _unreachable(backend.address)
+        if problem is not None:  # before leaving a working session for it
+            raise _join_error(backend.address, problem)
     if ray.is_initialized():
         if _joined is None or _joined == wanted:
             return ray
@@ -63,8 +89,8 @@ def connect(backend: Backend) -> Any:
     _joined = None
     # No usage reports to Ray's servers unless asked for in the environment.
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    try:
-        if backend.address is None:
+    if backend.address is None:
+        try:
             # "local": a new instance even when a cluster runs on this machine (that one is --address auto).
             ray.init(
                 address="local",
@@ -72,18 +98,15 @@ def connect(backend: Backend) -> Any:
                 include_dashboard=False,
                 logging_level=logging.WARNING,
             )
-        else:
-            ray.init(address=backend.address, logging_level=logging.WARNING)
-    except Exception as error:  # ConnectionError, a version mismatch (RuntimeError), a bad address ...
-        if backend.address is None:
+        except Exception as error:  # a failing start of Ray's own processes
             raise BackendError(
                 f"could not start a Ray instance on this machine ({_first_line(error)})"
             ) from error
-        raise BackendError(
-            f"could not join the Ray cluster at `address` {backend.address!r} ({_first_line(error)}); "
-            "expected the address of a running cluster: 'auto' on one of its nodes, HOST:6379 or "
-            "ray://HOST:10001"
-        ) from error
+    else:
+        try:
+            ray.init(address=backend.address, logging_level=logging.WARNING)
+        except Exception as error:  # no cluster found (ConnectionError), another Ray version ...
+            raise _join_error(backend.address, _first_line(error)) from error
     _joined = wanted
     return ray
 
