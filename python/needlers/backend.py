@@ -22,7 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Literal, get_args
 
-from needlers._arrays import shown
+import numpy as np
+
+from needlers._arrays import integer, shown
 from needlers.errors import InvalidParameterError
 
 __all__ = ["BACKENDS", "INSTALL_RAY", "Backend", "BackendName", "as_backend", "shutdown_ray"]
@@ -36,7 +38,7 @@ INSTALL_RAY = 'pip install "needlers[ray]"'
 def _count(value: Any, *, optional: bool) -> None:
     if optional and value is None:
         return
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
         expected = "an integer >= 1" + (" or None" if optional else "")
         raise InvalidParameterError(f"`workers` must be {expected}, got {shown(value)}")
 
@@ -100,12 +102,11 @@ def as_backend(workers: int | Backend) -> Backend:
     else but a ``Backend`` is refused, naming ``workers``."""
     if isinstance(workers, Backend):
         return workers
-    if isinstance(workers, bool) or not isinstance(workers, int):
+    if isinstance(workers, (bool, np.bool_)) or not isinstance(workers, (int, np.integer)):
         raise InvalidParameterError(
             f"`workers` must be an integer >= 1 or a needlers.backend.Backend, got {shown(workers)}"
         )
-    _count(workers, optional=False)
-    return Backend.local(workers)
+    return Backend.local(integer("workers", workers, minimum=1))
 
 
 def shutdown_ray() -> None:
