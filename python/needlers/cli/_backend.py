@@ -41,6 +41,6 @@ def chosen_backend(
             f"installed with the optional extra: {INSTALL_RAY}"
         )
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        usage_error(f"--workers {workers!r}: expected an integer >= 1")
+        usage_error(f"--workers must be an integer >= 1, got {workers!r}")
     cpus = workers if address is None or given(ctx, "workers") else None
     return Backend.ray(address=address, workers=cpus)
