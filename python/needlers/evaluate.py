@@ -4,8 +4,9 @@ With ``paths`` (user paths, :func:`needlers.paths.read_paths`) a third set, ``pa
 
 Every (controller, set, trajectory) insertion is one noise-free closed-loop run whose log (dataset
 columns) is stored as ``<out>/runs/<controller>-<set>-<id>.parquet`` (a user path's name adds a hash of
-its points, so an edited path file is simulated again). Runs are written atomically and
-kept across calls, so an interrupted evaluation resumes; a stored run counts only if it reads back with
+its points, so an edited path file is simulated again). Workers (this machine's processes or a Ray
+cluster's, :mod:`needlers.backend`) return each run's rows; this process writes them atomically, and they
+are kept across calls, so an interrupted evaluation resumes; a stored run counts only if it reads back with
 the dataset schema, one row per control step, ends at its trajectory's end point and carries the state
 after its last step (the final tip, which the metrics pair with the last target) in its metadata.
 ``<out>/runs/_config.json`` records the resolved scene and the model checksum the runs were made with;
@@ -37,6 +38,7 @@ import pyarrow.parquet as pq
 
 from needlers import __version__
 from needlers._pool import as_finished
+from needlers.backend import Backend, as_backend
 from needlers.dataset.generate import default_trajectories
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_problems
 from needlers.elm import ELMRegressor
@@ -194,23 +196,25 @@ class _Task:
     set_name: str
     trajectory: dict[str, Any]
     scene_toml: str
-    model_path: str
+    # The network for the ELM controller (None for the inverse one): sent with the task, so a worker needs
+    # no access to the model's files.
+    model: ELMRegressor | None
     path: str
 
 
-_MODELS: dict[str, ELMRegressor] = {}
+@dataclass(frozen=True)
+class _Outcome:
+    path: str
+    rows: pl.DataFrame | None
+    final_state: dict[str, Any]
+    error: str | None
 
 
-def _run_task(task: _Task) -> tuple[_Task, str | None]:
-    """Worker body: one insertion, written atomically; an exception becomes a recorded failure."""
+def _run_task(task: _Task) -> _Outcome:
+    """Worker body: one insertion, its rows and final state; an exception becomes a recorded failure."""
     try:
         trajectory = Trajectory.from_dict(task.trajectory)
-        if task.controller == "elm":
-            if task.model_path not in _MODELS:
-                _MODELS[task.model_path] = ELMRegressor.load(task.model_path)
-            controller: Any = ElmController(_MODELS[task.model_path])
-        else:
-            controller = "inverse"
+        controller: Any = ElmController(task.model) if task.model is not None else "inverse"
         state: dict[str, Any] = {}
 
         def keep_final(sim: Simulator, report: StepReport, row: dict[str, Any]) -> None:
@@ -220,10 +224,20 @@ def _run_task(task: _Task) -> tuple[_Task, str | None]:
         frame = run_insertion(
             trajectory, scene_toml=task.scene_toml, controller=controller, on_report=keep_final
         )
-        _write_run(Path(task.path), frame, state)
     except Exception as error:  # one failing run must not stop the others
-        return task, f"{type(error).__name__}: {error}"
-    return task, None
+        return _Outcome(task.path, None, {}, f"{type(error).__name__}: {error}")
+    return _Outcome(task.path, frame, state, None)
+
+
+def _store(outcome: _Outcome) -> str | None:
+    """Write the outcome's run file; why there is none (the run's or the write's error), else ``None``."""
+    if outcome.rows is None:
+        return outcome.error
+    try:
+        _write_run(Path(outcome.path), outcome.rows, outcome.final_state)
+    except Exception as error:  # a run that cannot be written is that run's failure
+        return f"{type(error).__name__}: {error}"
+    return None
 
 
 def _write_run(path: Path, frame: pl.DataFrame, final_state: dict[str, Any]) -> None:
@@ -293,7 +307,7 @@ def _check_config(runs: Path, config: dict[str, Any], overwrite: bool) -> None:
     path.write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
 
 
-def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[tuple[_Task, str | None]]:
+def _outcomes(tasks: Sequence[_Task], workers: int | Backend) -> Iterator[_Outcome]:
     return as_finished(_run_task, tasks, workers, on_loss="finished runs are kept, so rerunning resumes")
 
 
@@ -415,7 +429,7 @@ def evaluate(
     model_path: str | Path,
     *,
     scene_toml: str | None = None,
-    workers: int = 2,
+    workers: int | Backend = 2,
     out: str | Path = "results",
     straight_grid: tuple[int, int] | None = None,
     curved_count: int | None = None,
@@ -432,14 +446,14 @@ def evaluate(
     ``controllers`` is a non-empty subset of :data:`CONTROLLERS` (``("elm",)`` evaluates only the model, for
     example a second model next to an evaluation that already ran the inverse controller). ``paths``: user
     paths (or any trajectories, distinct ids) evaluated as the set :data:`PATH_SET`, checked against the
-    scene.
+    scene. ``workers``: processes on this machine, or a :class:`~needlers.backend.Backend` (Ray); the run
+    files are written here either way.
     ``on_run(done, total)`` is called as runs finish (for progress bars; reused runs count as done). A model
     trained on another scene is refused (:class:`~needlers.errors.SceneMismatchError`, ``scene_label``
     naming the evaluation's scene) unless ``allow_scene_mismatch``, which downgrades it to a warning.
     """
     started = time.perf_counter()
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidParameterError(f"`workers` must be an integer >= 1, got {workers!r}")
+    as_backend(workers)
     chosen = check_controllers(controllers)
     model = ELMRegressor.load(model_path, parameter="model_path")
     model.check_columns(INPUT_COLUMNS, OUTPUT_COLUMNS)
@@ -470,7 +484,9 @@ def evaluate(
         for controller in chosen
     ]
     tasks = [
-        _Task(controller, set_name, t.to_dict(), scene_text, str(model_path), str(path))
+        _Task(
+            controller, set_name, t.to_dict(), scene_text, model if controller == "elm" else None, str(path)
+        )
         for controller, set_name, t, path in planned
         if not _valid_run(path, t, steps_for(t, sim))
     ]
@@ -479,10 +495,11 @@ def evaluate(
     if on_run is not None:
         on_run(done, len(planned))
     failures: list[tuple[str, str]] = []
-    for task, error in _outcomes(tasks, workers):
+    for outcome in _outcomes(tasks, workers):
         done += 1
+        error = _store(outcome)
         if error is not None:
-            failures.append((Path(task.path).name, error))
+            failures.append((Path(outcome.path).name, error))
         if on_run is not None:
             on_run(done, len(planned))
 

@@ -5,7 +5,9 @@ on the number of workers or on the order in which trajectories finish. With a
 :class:`~needlers.dataset.randomisation.Randomisation` each trajectory also draws its own scene
 parameters from the seed, simulates with them and records them in its shard and the manifest. Workers
 are separate processes started with the ``spawn`` method (safe with the native core's threads);
-``workers=1`` runs inline.
+``workers=1`` runs inline; a :class:`~needlers.backend.Backend` runs them on Ray instead. Workers simulate
+and return the rows; this process writes every shard and the manifest, so the dataset folder needs to be
+on this machine only.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from rich.progress import (
 from needlers import __version__
 from needlers._arrays import flag, integer, positive, shown
 from needlers._pool import as_finished
+from needlers.backend import Backend, as_backend
 from needlers.dataset.lock import LOCK_NAME, writer_lock
 from needlers.dataset.manifest import (
     CONTROLLER,
@@ -140,7 +143,6 @@ class _Task:
     scene_toml: str
     noise_m: float
     seed: int
-    folder: str
     # The trajectory's drawn scene parameters (already in ``scene_toml``), logged as columns.
     parameters: tuple[tuple[str, float], ...] = ()
 
@@ -148,7 +150,7 @@ class _Task:
 @dataclass(frozen=True)
 class _Outcome:
     trajectory_id: int
-    record: ShardRecord | None
+    rows: pl.DataFrame | None
     error: str | None
 
 
@@ -164,7 +166,7 @@ def _check_rows(frame: pl.DataFrame, trajectory: Trajectory) -> None:
 
 
 def _run_trajectory(task: _Task) -> _Outcome:
-    """Worker body: simulate one trajectory and write its shard; errors become a recorded failure."""
+    """Worker body: simulate one trajectory and return its checked rows; errors become a recorded failure."""
     trajectory = Trajectory.from_dict(task.trajectory)
     try:
         frame = task.runner(trajectory, scene_toml=task.scene_toml, noise_m=task.noise_m, seed=task.seed)
@@ -174,10 +176,19 @@ def _run_trajectory(task: _Task) -> _Outcome:
                 frame.with_columns(pl.lit(v, dtype=pl.Float64).alias(n) for n, v in task.parameters)
             )
         _check_rows(frame, trajectory)
-        record = write_shard(Path(task.folder), trajectory.trajectory_id, frame)
     except Exception as error:  # one failing trajectory must not stop the others
         return _Outcome(trajectory.trajectory_id, None, f"{type(error).__name__}: {error}")
-    return _Outcome(trajectory.trajectory_id, record, None)
+    return _Outcome(trajectory.trajectory_id, frame, None)
+
+
+def _store(folder: Path, outcome: _Outcome) -> ShardRecord | str:
+    """The outcome's shard written into ``folder`` (its record), or why there is none."""
+    if outcome.rows is None:
+        return str(outcome.error)
+    try:
+        return write_shard(folder, outcome.trajectory_id, outcome.rows)
+    except Exception as error:  # a shard that cannot be written is that trajectory's failure
+        return f"{type(error).__name__}: {error}"
 
 
 def _remove_dataset_files(folder: Path) -> None:
@@ -237,7 +248,7 @@ def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool)
     return keep
 
 
-def _outcomes(tasks: Sequence[_Task], workers: int) -> Iterator[_Outcome]:
+def _outcomes(tasks: Sequence[_Task], workers: int | Backend) -> Iterator[_Outcome]:
     return as_finished(
         _run_trajectory,
         tasks,
@@ -260,10 +271,12 @@ def _progress(enabled: bool, console: Console) -> Progress:
     )
 
 
-def _check_settings(noise_m: float, seed: int, workers: int, overwrite: bool, progress: bool) -> None:
+def _check_settings(
+    noise_m: float, seed: int, workers: int | Backend, overwrite: bool, progress: bool
+) -> None:
     positive("noise_m", noise_m, allow_zero=True)
     integer("seed", seed, minimum=0)
-    integer("workers", workers, minimum=1)
+    as_backend(workers)
     flag("overwrite", overwrite)
     flag("progress", progress)
 
@@ -307,7 +320,7 @@ def generate(
     noise_m: float = 0.00025,
     seed: int = 0,
     scene_toml: str | None = None,
-    workers: int = 2,
+    workers: int | Backend = 2,
     overwrite: bool = False,
     runner: Runner | None = None,
     progress: bool = True,
@@ -321,7 +334,9 @@ def generate(
     on the target per axis and step; ``seed`` the base seed; ``scene_toml`` overrides the built-in scene.
     Rerunning with the same configuration keeps intact shards and redoes missing or damaged ones; a
     folder made with another configuration is refused unless ``overwrite=True``. ``runner`` defaults to
-    ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``.
+    ``needlers.rollout.run_insertion``; it must be picklable (a module-level function) when ``workers > 1``
+    (and importable on every node with a Ray backend). ``workers``: processes on this machine, or a
+    :class:`~needlers.backend.Backend` (Ray); the shards are written here either way.
     ``randomisation``: per-trajectory scene parameters drawn from ``seed`` (module notes).
     """
     started = time.perf_counter()
@@ -360,7 +375,7 @@ def _generate_locked(
     chosen: Sequence[Trajectory],
     configuration: Configuration,
     runner: Runner,
-    workers: int,
+    workers: int | Backend,
     overwrite: bool,
     progress: bool,
     started: float,
@@ -389,7 +404,6 @@ def _generate_locked(
             scene_with(scene_text, drawn[t.trajectory_id]) if t.trajectory_id in drawn else scene_text,
             float(noise_m),
             trajectory_seed(seed, t.trajectory_id),
-            str(folder),
             tuple(drawn.get(t.trajectory_id, {}).items()),
         )
         for t in chosen
@@ -400,11 +414,12 @@ def _generate_locked(
     with _progress(progress, console) as bar:
         task_id = bar.add_task("generating", total=len(chosen), completed=reused, rate="")
         for outcome in _outcomes(tasks, workers):
-            if outcome.record is not None:
-                shards[outcome.trajectory_id] = outcome.record
-                new_rows += outcome.record.rows
+            stored = _store(folder, outcome)
+            if isinstance(stored, ShardRecord):
+                shards[outcome.trajectory_id] = stored
+                new_rows += stored.rows
             else:
-                failures[outcome.trajectory_id] = str(outcome.error)
+                failures[outcome.trajectory_id] = stored
             save()
             elapsed = max(time.perf_counter() - started, 1e-9)
             bar.update(task_id, advance=1, rate=f"{new_rows / elapsed:,.0f} samples/s")
