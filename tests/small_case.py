@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from needlers.dataset import generate
+from needlers.generation import generate
 from needlers.pipeline import QUICK_SCENE
 from needlers.training import train_elm
 from needlers.trajectories import straight
@@ -29,7 +29,7 @@ def train_tiny_model(folder: Path) -> Path:
         straight((-0.002, -0.001, 0.012), trajectory_id=1),
     ]
     dataset = folder / "tiny-dataset"
-    summary = generate(dataset, trajectories=trajectories, scene_toml=SMALL_SCENE, workers=1, progress=False)
+    summary = generate(dataset, trajectories=trajectories, scene_toml=SMALL_SCENE, workers=1)
     assert summary.failures == ()
     model_path = folder / "tiny-model"
     train_elm(dataset, test_fraction=0.2).save(model_path)

@@ -12,9 +12,9 @@ from typer.testing import CliRunner
 
 import needlers.dagger as dagger
 from needlers.cli import app
-from needlers.dataset import generate
 from needlers.elm import ELMRegressor
 from needlers.errors import DivergenceError, InvalidParameterError
+from needlers.generation import generate
 from needlers.provenance import scene_sha256
 from needlers.recipes import resolve_recipe, split_data
 from needlers.rollout import ElmController, run_insertion, steps_for
@@ -35,9 +35,7 @@ TRAJECTORIES = [
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("dagger") / "data"
-    summary = generate(
-        folder, trajectories=TRAJECTORIES, scene_toml=SMALL_SCENE, noise_m=2.5e-4, workers=1, progress=False
-    )
+    summary = generate(folder, trajectories=TRAJECTORIES, scene_toml=SMALL_SCENE, noise_m=2.5e-4, workers=1)
     assert summary.failures == ()
     return folder
 

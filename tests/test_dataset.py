@@ -19,24 +19,14 @@ import pytest
 from typer.testing import CliRunner
 
 from needlers.cli import app
-from needlers.dataset import (
-    COLUMNS,
-    GenerateSummary,
-    generate,
-    info,
-    load_manifest,
-    read_dataset,
-    split_rows,
-    trajectory_seed,
-    validate,
-)
+from needlers.dataset import COLUMNS, info, load_manifest, read_dataset, split_rows, validate
 from needlers.dataset.lock import writer_lock
 from needlers.dataset.schema import polars_schema
 from needlers.errors import DatasetError, InvalidParameterError, SolverError
+from needlers.generation import GenerateSummary, generate, trajectory_seed
 from needlers.trajectories import Trajectory, training_grid
 
-# The package exports the function `generate`, which hides the submodule of the same name as an attribute.
-generate_module = importlib.import_module("needlers.dataset.generate")
+generate_module = importlib.import_module("needlers.generation")
 DEFAULT_SCENE = (
     Path(__file__).resolve().parents[1] / "rust" / "needlers-core" / "src" / "scene" / "default_scene.toml"
 ).read_text(encoding="utf-8")
@@ -110,10 +100,23 @@ def make(folder: Path, **kwargs: Any) -> GenerateSummary:
         "trajectories": small_set(),
         "runner": fake_runner,
         "workers": 1,
-        "progress": False,
     }
     settings.update(kwargs)
     return generate(folder, **settings)
+
+
+def test_progress_is_reported_through_the_callback_and_kept_shards_count_as_done(tmp_path: Path) -> None:
+    calls: list[tuple[int, int, int]] = []
+    summary = make(tmp_path / "d", on_progress=lambda *report: calls.append(report))
+    # Once before the first trajectory, then once per trajectory, with the rows written so far.
+    assert calls[0] == (0, 4, 0) and [done for done, _, _ in calls] == [0, 1, 2, 3, 4]
+    assert calls[-1] == (4, 4, summary.rows) and all(total == 4 for _, total, _ in calls)
+    assert [rows for _, _, rows in calls] == sorted(rows for _, _, rows in calls)
+    calls.clear()
+    make(tmp_path / "d", on_progress=lambda *report: calls.append(report))
+    assert calls == [(4, 4, 0)]  # everything kept, nothing simulated
+    with pytest.raises(InvalidParameterError, match="on_progress"):
+        make(tmp_path / "e", on_progress="bar")
 
 
 def shard_state(folder: Path) -> dict[str, tuple[int, str]]:

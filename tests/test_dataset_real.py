@@ -11,9 +11,10 @@ import pandas as pd
 import polars as pl
 import pytest
 
-from needlers.dataset import generate, read_dataset
+from needlers.dataset import read_dataset
 from needlers.dataset.schema import COLUMNS
 from needlers.errors import NeedlersError
+from needlers.generation import generate
 from needlers.trajectories import straight
 from small_case import SMALL_SCENE
 
@@ -26,9 +27,7 @@ def _trajectories() -> list:  # type: ignore[type-arg]
 
 
 def _make(folder: Path, workers: int) -> None:
-    summary = generate(
-        folder, trajectories=_trajectories(), scene_toml=SMALL_SCENE, seed=3, workers=workers, progress=False
-    )
+    summary = generate(folder, trajectories=_trajectories(), scene_toml=SMALL_SCENE, seed=3, workers=workers)
     assert summary.failures == ()
 
 

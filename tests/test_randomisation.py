@@ -13,12 +13,13 @@ from typer.testing import CliRunner
 
 from needlers.cli import app
 from needlers.dagger import train_with_dagger
-from needlers.dataset import generate, load_manifest, read_dataset, validate
+from needlers.dataset import load_manifest, read_dataset, validate
 from needlers.dataset.manifest import Configuration
 from needlers.dataset.randomisation import Randomisation, scene_values, scene_with
 from needlers.dataset.schema import conform, schema_problems
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
+from needlers.generation import generate
 from needlers.pipeline import QUICK_SCENE
 from needlers.provenance import scene_sha256
 from needlers.recipes import resolve_recipe, train_recipe
@@ -82,7 +83,7 @@ def test_randomised_shards_and_manifest_record_each_trajectorys_values(tmp_path:
     ranges = Randomisation.from_mapping(RANGES)
     folder = tmp_path / "randomised"
     summary = generate(
-        folder, trajectories=small_set(), seed=3, workers=1, progress=False,
+        folder, trajectories=small_set(), seed=3, workers=1,
         runner=scene_seen_runner, randomisation=ranges,
     )  # fmt: skip
     assert summary.failures == () and summary.generated == 4
@@ -102,14 +103,12 @@ def test_randomised_shards_and_manifest_record_each_trajectorys_values(tmp_path:
         assert shard["command_time_s"].unique().to_list() == [drawn["tissue_young_pa"]]
     # Rerunning resumes: every shard is kept; another range is another configuration.
     again = generate(
-        folder, trajectories=small_set(), seed=3, workers=1, progress=False,
+        folder, trajectories=small_set(), seed=3, workers=1,
         runner=scene_seen_runner, randomisation=ranges,
     )  # fmt: skip
     assert (again.generated, again.reused) == (0, 4)
     with pytest.raises(DatasetError, match="randomisation"):
-        generate(
-            folder, trajectories=small_set(), seed=3, workers=1, progress=False, runner=scene_seen_runner
-        )
+        generate(folder, trajectories=small_set(), seed=3, workers=1, runner=scene_seen_runner)
 
 
 def test_the_default_scene_and_plain_manifests_are_unchanged() -> None:
@@ -133,7 +132,7 @@ def test_a_network_with_scene_inputs_trains_and_folds_them_for_the_native_step(t
     folder = tmp_path / "randomised"
     generate(
         folder, trajectories=training_grid(depth_m=0.005, counts=(3, 3)), seed=1, workers=1,
-        progress=False, runner=scene_seen_runner,
+        runner=scene_seen_runner,
         randomisation=Randomisation.from_mapping({"tissue_young_pa": [5000.0, 40000.0]}),
     )  # fmt: skip
     recipe = resolve_recipe("paper", hidden=12, scene_inputs=("tissue_young_pa",), clip_inputs=True)
@@ -157,7 +156,7 @@ def test_a_network_with_scene_inputs_trains_and_folds_them_for_the_native_step(t
 
 def test_scene_inputs_of_a_plain_dataset_come_from_its_scene(tmp_path: Path) -> None:
     folder = tmp_path / "plain"
-    generate(folder, trajectories=small_set(), workers=1, progress=False, runner=fake_runner)
+    generate(folder, trajectories=small_set(), workers=1, runner=fake_runner)
     recipe = resolve_recipe("paper", hidden=5, scene_inputs=("tissue_poisson",))
     model = train_recipe(folder, recipe, test_fraction=0.25).model
     assert model.input_columns[-1] == "tissue_poisson"

@@ -1,6 +1,6 @@
 """Where the tasks of a batch run: the process pool on this machine (the default) or a Ray cluster.
 
-:func:`~needlers.dataset.generate`, :func:`~needlers.evaluate.evaluate`,
+:func:`~needlers.generation.generate`, :func:`~needlers.evaluate.evaluate`,
 :func:`~needlers.dagger.train_with_dagger`, :func:`~needlers.pipeline.reproduce` and
 :func:`~needlers.study.run_study` take ``workers``: an integer is that many processes of the local pool
 (``1`` runs inline), a :class:`Backend` chooses the engine::

@@ -23,10 +23,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time
 from collections import Counter
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -37,12 +36,12 @@ import polars as pl
 import pyarrow.parquet as pq
 
 from needlers import __version__
-from needlers._pool import as_finished
 from needlers.backend import Backend, as_backend
-from needlers.dataset.generate import default_trajectories
+from needlers.batch import run_batch, write_atomically
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS, schema_problems
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
+from needlers.generation import default_trajectories
 from needlers.metrics import plus_minus, summarise, trajectory_metrics
 from needlers.paths import PathLimits, check_path
 from needlers.plots import plot_example_paths, plot_rmse_distributions
@@ -245,12 +244,7 @@ def _write_run(path: Path, frame: pl.DataFrame, final_state: dict[str, Any]) -> 
     temporary file and renamed, so a run file is either complete or absent."""
     table = frame.to_arrow()
     table = table.replace_schema_metadata({_FINAL_STATE_KEY: json.dumps(final_state)})
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        pq.write_table(table, temporary)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
+    write_atomically(path, lambda temporary: pq.write_table(table, temporary), durable=False)
 
 
 def _final_state(path: Path) -> dict[str, Any] | None:
@@ -305,10 +299,6 @@ def _check_config(runs: Path, config: dict[str, Any], overwrite: bool) -> None:
         for file in runs.glob(pattern):
             file.unlink()
     path.write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
-
-
-def _outcomes(tasks: Sequence[_Task], workers: int | Backend) -> Iterator[_Outcome]:
-    return as_finished(_run_task, tasks, workers, on_loss="finished runs are kept, so rerunning resumes")
 
 
 def predict_times_s(
@@ -491,17 +481,22 @@ def evaluate(
         if not _valid_run(path, t, steps_for(t, sim))
     ]
     reused = len(planned) - len(tasks)
-    done = reused
-    if on_run is not None:
-        on_run(done, len(planned))
     failures: list[tuple[str, str]] = []
-    for outcome in _outcomes(tasks, workers):
-        done += 1
+
+    def store(outcome: _Outcome) -> None:
         error = _store(outcome)
         if error is not None:
             failures.append((Path(outcome.path).name, error))
-        if on_run is not None:
-            on_run(done, len(planned))
+
+    run_batch(
+        _run_task,
+        tasks,
+        workers,
+        store=store,
+        kept=reused,
+        on_progress=on_run,
+        on_loss="finished runs are kept, so rerunning resumes",
+    )
 
     failed = {name for name, _ in failures}
     logs: list[pl.DataFrame] = []

@@ -1,6 +1,6 @@
 """The whole study in four resumable stages: dataset, two ELMs, two evaluations (``needlers reproduce``).
 
-1. Generate the straight training dataset (``needlers.dataset.generate``; intact shards are kept).
+1. Generate the straight training dataset (``needlers.generation.generate``; intact shards are kept).
 2. Train the default recipe (:data:`DEFAULT_RECIPE`: the ``steer`` preset and DAgger rounds) as
    ``<out>/model`` and the paper's configuration (the ``paper`` preset: 25 sigmoid neurons, one fit) as
    ``<out>/model-paper``; a saved model made from the same dataset (same manifest checksum) with the same
@@ -25,11 +25,11 @@ from pathlib import Path
 from needlers.backend import Backend, as_backend
 from needlers.comparison import Entry, comparison_markdown
 from needlers.dagger import train_with_dagger
-from needlers.dataset.generate import GenerateSummary, generate
 from needlers.dataset.manifest import load_manifest
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, InvalidParameterError
 from needlers.evaluate import EvaluationSummary, evaluate
+from needlers.generation import GenerateSummary, ProgressCallback, generate
 from needlers.recipes import PRESETS, Training, training_of
 from needlers.scenes import resolve_scene
 from needlers.training import load_training_data, manifest_checksum
@@ -168,7 +168,7 @@ def reproduce(
     overwrite: bool = False,
     on_stage: Callable[[str], None] | None = None,
     on_run: Callable[[int, int], None] | None = None,
-    progress: bool = True,
+    on_trajectory: ProgressCallback | None = None,
 ) -> ReproduceSummary:
     """Run the four stages (see the module notes) and return what they did.
 
@@ -176,9 +176,9 @@ def reproduce(
     ``quick``, which has its own coarse scene. ``dataset`` defaults to ``datasets/straight``
     (``datasets/straight-quick`` with ``quick``); a dataset folder made with another configuration is
     refused unless ``overwrite=True``, which regenerates it;
-    ``on_stage(message)`` reports each stage; ``on_run`` is passed to the evaluation; ``progress``
-    shows the dataset generation's progress bar. ``workers``: processes on this machine, or a
-    :class:`~needlers.backend.Backend` (Ray) for every stage's simulations.
+    ``on_stage(message)`` reports each stage (and what the dataset generation did); ``on_trajectory`` is
+    passed to the dataset generation as its ``on_progress``, ``on_run`` to the evaluations. ``workers``:
+    processes on this machine, or a :class:`~needlers.backend.Backend` (Ray) for every stage's simulations.
     """
     started = time.perf_counter()
     as_backend(workers)
@@ -200,8 +200,9 @@ def reproduce(
         scene_toml=scene,
         workers=workers,
         overwrite=overwrite,
-        progress=progress,
+        on_progress=on_trajectory,
     )
+    say(f"  {generated.describe()}")
     if generated.failures:
         listed = "; ".join(f"trajectory {i}: {error}" for i, error in generated.failures)
         raise DatasetError(f"dataset generation failed for {len(generated.failures)} trajectories ({listed})")

@@ -17,9 +17,10 @@ from hostile import NON_FINITE, NOT_A_NUMBER, NOT_AN_INTEGER, refused
 from hypothesis import given
 from hypothesis import strategies as st
 
-from needlers.dataset import generate, info, read_dataset, validate
+from needlers.dataset import info, read_dataset, validate
 from needlers.dataset.manifest import MANIFEST_NAME
 from needlers.errors import DatasetError
+from needlers.generation import generate
 from needlers.pipeline import QUICK_SCENE
 from needlers.trajectories import straight
 
@@ -32,7 +33,7 @@ TRAJECTORIES = [
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("dataset") / "tiny"
-    summary = generate(folder, trajectories=TRAJECTORIES, scene_toml=QUICK_SCENE, workers=1, progress=False)
+    summary = generate(folder, trajectories=TRAJECTORIES, scene_toml=QUICK_SCENE, workers=1)
     assert summary.failures == ()
     assert validate(folder) == []
     return folder

@@ -16,9 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from needlers.dagger import train_with_dagger
-from needlers.dataset import generate
 from needlers.dataset.schema import INPUT_COLUMNS, OUTPUT_COLUMNS
 from needlers.errors import DatasetError
+from needlers.generation import generate
 from needlers.pipeline import QUICK_SCENE
 from needlers.recipes import resolve_recipe, train_recipe
 from needlers.training import command_rmse, fit_elm, train_elm
@@ -29,7 +29,7 @@ from needlers.trajectories import straight
 def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("training") / "tiny"
     trajectories = [straight((0.0005 * (k - 1), 0.0, 0.002), trajectory_id=k) for k in range(4)]
-    generate(folder, trajectories=trajectories, scene_toml=QUICK_SCENE, workers=1, progress=False)
+    generate(folder, trajectories=trajectories, scene_toml=QUICK_SCENE, workers=1)
     return folder
 
 

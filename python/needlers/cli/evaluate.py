@@ -2,48 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP, parse_grid
+from needlers.cli._progress import run_bar
 from needlers.errors import InvalidParameterError
 from needlers.evaluate import EvaluationSummary, check_controllers
 from needlers.evaluate import evaluate as run_evaluate
 from needlers.paths import read_paths
 from needlers.simulation import read_scene_file
-
-
-def progress_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
-    """A rich progress bar over evaluation runs and the ``on_run`` callback that drives it."""
-    progress = Progress(
-        TextColumn("[bold]evaluating"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("runs"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-    )
-    task = progress.add_task("evaluating", total=None)
-
-    def on_run(done: int, total: int) -> None:
-        progress.update(task, completed=done, total=total)
-
-    return progress, on_run
 
 
 def print_results(console: Console, summary: EvaluationSummary) -> None:
@@ -113,7 +86,7 @@ def evaluate(
     except InvalidParameterError as error:
         raise typer.BadParameter(str(error), param_hint="--controllers") from error
     console = Console()
-    progress, on_run = progress_bar(console)
+    progress, on_run = run_bar(console)
     with exit_on_error(aliases={**MODEL_RUN_FLAGS, "path": "--paths"}):
         chosen = chosen_backend(ctx, backend, address, workers)
         scene_text = read_scene_file(scene) if scene is not None else None

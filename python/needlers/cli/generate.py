@@ -7,16 +7,18 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.console import Console
 
 from needlers.cli._applies import refuse_unused
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP, parse_grid
-from needlers.dataset.generate import dataset_folder, default_trajectories, resolve_scene_toml
-from needlers.dataset.generate import generate as run_generate
+from needlers.cli._progress import generation_bar, print_generation
 from needlers.dataset.randomisation import Randomisation
 from needlers.dataset.schema import SCENE_PARAMETER_NAMES
 from needlers.errors import InvalidParameterError
+from needlers.generation import dataset_folder, default_trajectories, resolve_scene_toml
+from needlers.generation import generate as run_generate
 from needlers.simulation import read_scene_file
 
 _RANGE = re.compile(r"^\s*([A-Za-z_]+)\s*=\s*([^:]+):([^:]+)$")
@@ -99,15 +101,20 @@ def generate(
                 depth_m=None if depth_mm is None else depth_mm * 1e-3,
                 counts=counts,
             )
-        summary = run_generate(
-            out if out is not None else dataset_folder(name),
-            trajectories=trajectories,
-            noise_m=noise_mm * 1e-3,
-            seed=seed,
-            scene_toml=scene_text,
-            workers=chosen,
-            overwrite=overwrite,
-            randomisation=randomisation,
-        )
+        console = Console()
+        progress, on_progress = generation_bar(console)
+        with progress:
+            summary = run_generate(
+                out if out is not None else dataset_folder(name),
+                trajectories=trajectories,
+                noise_m=noise_mm * 1e-3,
+                seed=seed,
+                scene_toml=scene_text,
+                workers=chosen,
+                overwrite=overwrite,
+                randomisation=randomisation,
+                on_progress=on_progress,
+            )
+    print_generation(console, summary)
     if summary.failures:
         raise typer.Exit(code=1)

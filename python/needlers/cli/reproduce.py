@@ -11,7 +11,8 @@ from rich.console import Console
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
 from needlers.cli._options import SCENE_HELP
-from needlers.cli.evaluate import print_results, progress_bar
+from needlers.cli._progress import generation_bar, run_bar
+from needlers.cli.evaluate import print_results
 from needlers.pipeline import reproduce as run_reproduce
 from needlers.simulation import read_scene_file
 from needlers.training import PAPER_TEST_RMSE_MM
@@ -49,14 +50,23 @@ def reproduce(
     Each stage keeps what a previous call finished (dataset shards, the models, evaluation runs).
     """
     console = Console()
-    progress, on_run = progress_bar(console)
+    generation, on_trajectory = generation_bar(console)
+    progress, on_run = run_bar(console)
 
     def on_stage(message: str) -> None:
+        if not message.startswith("stage 1/4"):  # the generation is done
+            generation.stop()
         console.print(f"[bold]{message}[/bold]", highlight=False)
-        if message.startswith("stage 3/4"):  # after the dataset generation's own progress bar
+        if message.startswith("stage 1/4"):
+            generation.start()
+        if message.startswith("stage 3/4"):
             progress.start()
 
-    with exit_on_error(cleanup=progress.stop):
+    def stop_bars() -> None:
+        generation.stop()
+        progress.stop()
+
+    with exit_on_error(cleanup=stop_bars):
         summary = run_reproduce(
             out,
             workers=chosen_backend(ctx, backend, address, workers),
@@ -66,8 +76,9 @@ def reproduce(
             overwrite=overwrite,
             on_stage=on_stage,
             on_run=on_run,
+            on_trajectory=on_trajectory,
         )
-    progress.stop()
+    stop_bars()
     for label, trained in (("default recipe", summary.model), ("paper configuration", summary.paper_model)):
         rmse = "n/a" if trained.test_rmse_mm is None else f"{trained.test_rmse_mm:.3f} mm"
         console.print(

@@ -11,7 +11,7 @@ from rich.console import Console
 from needlers.cli._applies import refuse_unused
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
-from needlers.cli.evaluate import progress_bar
+from needlers.cli._progress import run_bar
 from needlers.study import DEFAULT_STUDY, QUICK_STUDY, CellOutcome, load_grid, run_study
 
 
@@ -59,7 +59,7 @@ def study(
     console = Console()
     # The closed-loop runs of the cell being computed, under the lines of the finished ones; shown from the
     # first run (a study whose cells are all kept has none).
-    progress, update_bar = progress_bar(console)
+    progress, update_bar = run_bar(console)
 
     def on_run(done: int, total: int) -> None:
         if not progress.live.is_started:

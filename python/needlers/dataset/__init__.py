@@ -1,11 +1,11 @@
-"""Simulated insertion datasets: generation, reading, splitting and checks.
+"""Simulated insertion datasets: schema, shards, manifest, reading, splitting and checks (made by
+:func:`needlers.generation.generate`).
 
 A dataset is a folder with one Parquet shard per trajectory (``shard-00042.parquet``) and a
 ``_manifest.json`` recording the configuration, the column table, shard checksums and failures. The
 columns are documented in :mod:`needlers.dataset.schema`.
 """
 
-from needlers.dataset.generate import GenerateSummary, generate, trajectory_seed
 from needlers.dataset.info import column_summary, info, validate
 from needlers.dataset.manifest import load_manifest
 from needlers.dataset.randomisation import Randomisation
@@ -18,14 +18,11 @@ __all__ = [
     "INPUT_COLUMNS",
     "OUTPUT_COLUMNS",
     "SCHEMA_VERSION",
-    "GenerateSummary",
     "Randomisation",
     "column_summary",
-    "generate",
     "info",
     "load_manifest",
     "read_dataset",
     "split_rows",
-    "trajectory_seed",
     "validate",
 ]

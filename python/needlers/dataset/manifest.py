@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from needlers._arrays import shown
+from needlers.batch import write_atomically
 from needlers.dataset.schema import SCHEMA_VERSION, columns_json
 from needlers.dataset.shards import ShardRecord, shard_name
 from needlers.errors import DatasetError, InvalidParameterError, NeedlersError
@@ -87,13 +88,10 @@ def _randomised_names(configuration: Configuration) -> tuple[str, ...]:
 
 def write_manifest(folder: Path, manifest: dict[str, Any]) -> None:
     """Write the manifest through a temporary file and an atomic rename."""
-    final = folder / MANIFEST_NAME
-    temporary = folder / f".{MANIFEST_NAME}.{os.getpid()}.tmp"
-    try:
-        temporary.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
-        os.replace(temporary, final)
-    finally:
-        temporary.unlink(missing_ok=True)
+    text = json.dumps(manifest, indent=2) + "\n"
+    write_atomically(
+        folder / MANIFEST_NAME, lambda path: path.write_text(text, encoding="utf-8"), durable=False
+    )
 
 
 def load_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:

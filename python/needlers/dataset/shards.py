@@ -7,7 +7,6 @@ glob over the folder (polars ``scan_parquet``, pandas/pyarrow datasets) never se
 from __future__ import annotations
 
 import hashlib
-import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,21 +14,16 @@ from pathlib import Path
 import polars as pl
 import pyarrow.parquet as pq
 
+from needlers.batch import TEMP_SUFFIX, write_atomically
 from needlers.dataset.schema import schema_problems
 
 SHARD_PATTERN = re.compile(r"^shard-(\d{5,})\.parquet$")
-TEMP_SUFFIX = ".tmp"
 _CHUNK_BYTES = 1 << 20
 
 
 def shard_name(trajectory_id: int) -> str:
     """File name of a trajectory's shard, e.g. ``shard-00042.parquet``."""
     return f"shard-{trajectory_id:05d}.parquet"
-
-
-def temp_path(final: Path) -> Path:
-    """Hidden temporary name next to ``final`` (does not end in ``.parquet``)."""
-    return final.with_name(f".{final.name}.{os.getpid()}{TEMP_SUFFIX}")
 
 
 def sha256_file(path: Path) -> str:
@@ -67,16 +61,10 @@ class ShardRecord:
 def write_shard(folder: Path, trajectory_id: int, frame: pl.DataFrame) -> ShardRecord:
     """Write ``frame`` as the trajectory's shard: to a temporary name, flushed, then renamed into place."""
     final = folder / shard_name(trajectory_id)
-    temporary = temp_path(final)
-    try:
-        frame.write_parquet(temporary, compression="zstd", statistics=True)
-        with temporary.open("rb+") as handle:
-            os.fsync(handle.fileno())
-        checksum = sha256_file(temporary)
-        os.replace(temporary, final)
-    finally:
-        temporary.unlink(missing_ok=True)
-    return ShardRecord(trajectory_id=trajectory_id, file=final.name, rows=frame.height, sha256=checksum)
+    write_atomically(final, lambda path: frame.write_parquet(path, compression="zstd", statistics=True))
+    return ShardRecord(
+        trajectory_id=trajectory_id, file=final.name, rows=frame.height, sha256=sha256_file(final)
+    )
 
 
 def recover_shard(folder: Path, name: str, trajectory_id: int) -> ShardRecord | None:

@@ -3,7 +3,7 @@
 Layout of the output folder:
 
 - ``datasets/<key>/``: one dataset per distinct (scene, noise, randomisation), made by
-  :func:`needlers.dataset.generate` (resumable shard by shard);
+  :func:`needlers.generation.generate` (resumable shard by shard);
 - ``models/<key>/model.{npz,json}``: one model per distinct training, and ``trained.json`` once it is
   complete (a model without it is trained again);
 - ``evaluations/<cell key>/``: the cell's closed-loop runs by :func:`needlers.evaluate.evaluate`
@@ -30,11 +30,11 @@ import polars as pl
 
 from needlers.backend import Backend, as_backend
 from needlers.dagger import train_with_dagger
-from needlers.dataset.generate import default_trajectories, generate
 from needlers.dataset.randomisation import scene_values, with_scene_parameters
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, SceneMismatchWarning
 from needlers.evaluate import SETS, EvaluationSummary, evaluate
+from needlers.generation import default_trajectories, generate
 from needlers.recipes import Recipe, resolve_recipe
 from needlers.scenes import resolve_scene
 from needlers.study.cells import FORMAT, Cell, DatasetSpec, expand
@@ -135,7 +135,6 @@ class _Study:
                 scene_toml=spec.scene_toml,
                 workers=self.workers,
                 randomisation=spec.randomisation,
-                progress=False,
             )
             failed += len(summary.failures)
             self.say(

@@ -6,8 +6,9 @@ on the number of workers or on the order in which trajectories finish. With a
 parameters from the seed, simulates with them and records them in its shard and the manifest. Workers
 are separate processes started with the ``spawn`` method (safe with the native core's threads);
 ``workers=1`` runs inline; a :class:`~needlers.backend.Backend` runs them on Ray instead. Workers simulate
-and return the rows; this process writes every shard and the manifest, so the dataset folder needs to be
-on this machine only.
+and return the rows; this process writes every shard and the manifest (:mod:`needlers.batch`), so the
+dataset folder needs to be on this machine only. Progress is reported through ``on_progress``; the CLI
+draws it.
 """
 
 from __future__ import annotations
@@ -15,27 +16,18 @@ from __future__ import annotations
 import os
 import re
 import time
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 import polars as pl
-from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from needlers import __version__
 from needlers._arrays import flag, integer, positive, shown
-from needlers._pool import as_finished
 from needlers.backend import Backend, as_backend
+from needlers.batch import run_batch
 from needlers.dataset.lock import LOCK_NAME, writer_lock
 from needlers.dataset.manifest import (
     CONTROLLER,
@@ -59,6 +51,7 @@ from needlers.dataset.shards import (
     write_shard,
 )
 from needlers.errors import DatasetError, InvalidParameterError
+from needlers.rollout import run_insertion
 from needlers.scenes import resolve_scene
 from needlers.trajectories import Trajectory, training_grid
 
@@ -84,6 +77,14 @@ class GenerateSummary:
     reused: int
     failures: tuple[tuple[int, str], ...]
     wall_time_s: float
+
+    def describe(self) -> str:
+        """One line: rows, trajectories simulated and kept, failures, wall time."""
+        return (
+            f"{self.folder}: {self.rows} rows from {self.trajectories - len(self.failures)}"
+            f"/{self.trajectories} trajectories ({self.generated} simulated, {self.reused} kept), "
+            f"{len(self.failures)} failed, wall time {self.wall_time_s:.1f} s"
+        )
 
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
@@ -114,11 +115,7 @@ def trajectory_seed(seed: int, trajectory_id: int) -> int:
 
 def resolve_scene_toml(scene_toml: str | None) -> str:
     """The complete scene configuration (defaults merged with ``scene_toml``) as TOML text."""
-    # Imported here: only generation needs the simulator (reading and splitting datasets do not).
-    from needlers.simulation import Simulator  # type: ignore[import-not-found, unused-ignore]
-
-    text: str = Simulator(scene_toml).scene_toml
-    return text
+    return resolve_scene(scene_toml).scene_toml
 
 
 def default_trajectories(
@@ -248,37 +245,22 @@ def _prepare_folder(folder: Path, configuration: Configuration, overwrite: bool)
     return keep
 
 
-def _outcomes(tasks: Sequence[_Task], workers: int | Backend) -> Iterator[_Outcome]:
-    return as_finished(
-        _run_trajectory,
-        tasks,
-        workers,
-        on_loss="finished shards are kept in the manifest, so rerunning resumes",
-    )
-
-
-def _progress(enabled: bool, console: Console) -> Progress:
-    return Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("trajectories"),
-        TextColumn("{task.fields[rate]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        disable=not enabled,
-    )
+#: ``on_progress(done, total, rows)``: trajectories done (kept ones included) of ``total``, and the rows
+#: this call has written so far.
+ProgressCallback = Callable[[int, int, int], None]
 
 
 def _check_settings(
-    noise_m: float, seed: int, workers: int | Backend, overwrite: bool, progress: bool
+    noise_m: float, seed: int, workers: int | Backend, overwrite: bool, on_progress: ProgressCallback | None
 ) -> None:
     positive("noise_m", noise_m, allow_zero=True)
     integer("seed", seed, minimum=0)
     as_backend(workers)
     flag("overwrite", overwrite)
-    flag("progress", progress)
+    if on_progress is not None and not callable(on_progress):
+        raise InvalidParameterError(
+            f"`on_progress` must be a function (done, total, rows) or None, got {shown(on_progress)}"
+        )
 
 
 def _check_trajectories(trajectories: Iterable[Trajectory]) -> list[Trajectory]:
@@ -301,18 +283,6 @@ def _check_trajectories(trajectories: Iterable[Trajectory]) -> list[Trajectory]:
     return sorted(chosen, key=lambda t: t.trajectory_id)
 
 
-def _print_summary(console: Console, summary: GenerateSummary) -> None:
-    console.print(
-        f"{summary.folder}: {summary.rows} rows from {summary.trajectories - len(summary.failures)}"
-        f"/{summary.trajectories} trajectories ({summary.generated} simulated, {summary.reused} kept), "
-        f"{len(summary.failures)} failed, wall time {summary.wall_time_s:.1f} s"
-    )
-    for trajectory_id, error in summary.failures:
-        console.print(
-            f"  [red]trajectory {trajectory_id} failed:[/red] {error}", markup=True, highlight=False
-        )
-
-
 def generate(
     name_or_folder: str | os.PathLike[str],
     *,
@@ -323,7 +293,7 @@ def generate(
     workers: int | Backend = 2,
     overwrite: bool = False,
     runner: Runner | None = None,
-    progress: bool = True,
+    on_progress: ProgressCallback | None = None,
     randomisation: Randomisation | None = None,
 ) -> GenerateSummary:
     """Simulate every trajectory and write its rows as a Parquet shard in the dataset folder.
@@ -338,9 +308,10 @@ def generate(
     (and importable on every node with a Ray backend). ``workers``: processes on this machine, or a
     :class:`~needlers.backend.Backend` (Ray); the shards are written here either way.
     ``randomisation``: per-trajectory scene parameters drawn from ``seed`` (module notes).
+    ``on_progress(done, total, rows)`` is called before the first trajectory and after each one.
     """
     started = time.perf_counter()
-    _check_settings(noise_m, seed, workers, overwrite, progress)
+    _check_settings(noise_m, seed, workers, overwrite, on_progress)
     if randomisation is not None and not isinstance(randomisation, Randomisation):
         raise InvalidParameterError(
             "`randomisation` must be a Randomisation (Randomisation.from_mapping) or None, "
@@ -350,8 +321,6 @@ def generate(
     scene_text = resolve_scene_toml(scene_toml)
     chosen = _check_trajectories(default_trajectories(scene_text) if trajectories is None else trajectories)
     if runner is None:
-        from needlers.rollout import run_insertion  # type: ignore[import-not-found, unused-ignore]
-
         runner = run_insertion
     configuration = Configuration(
         scene_toml=scene_text,
@@ -367,7 +336,9 @@ def generate(
         raise DatasetError(f"{str(folder)!r} exists and is not a folder")
     folder.mkdir(parents=True, exist_ok=True)
     with writer_lock(folder):
-        return _generate_locked(folder, chosen, configuration, runner, workers, overwrite, progress, started)
+        return _generate_locked(
+            folder, chosen, configuration, runner, workers, overwrite, on_progress, started
+        )
 
 
 def _generate_locked(
@@ -377,7 +348,7 @@ def _generate_locked(
     runner: Runner,
     workers: int | Backend,
     overwrite: bool,
-    progress: bool,
+    on_progress: ProgressCallback | None,
     started: float,
 ) -> GenerateSummary:
     """The body of :func:`generate`, run while this process holds the folder's writer lock."""
@@ -409,21 +380,32 @@ def _generate_locked(
         for t in chosen
         if t.trajectory_id not in shards
     ]
-    console = Console()
     new_rows = 0
-    with _progress(progress, console) as bar:
-        task_id = bar.add_task("generating", total=len(chosen), completed=reused, rate="")
-        for outcome in _outcomes(tasks, workers):
-            stored = _store(folder, outcome)
-            if isinstance(stored, ShardRecord):
-                shards[outcome.trajectory_id] = stored
-                new_rows += stored.rows
-            else:
-                failures[outcome.trajectory_id] = stored
-            save()
-            elapsed = max(time.perf_counter() - started, 1e-9)
-            bar.update(task_id, advance=1, rate=f"{new_rows / elapsed:,.0f} samples/s")
-    summary = GenerateSummary(
+
+    def store(outcome: _Outcome) -> None:
+        nonlocal new_rows
+        stored = _store(folder, outcome)
+        if isinstance(stored, ShardRecord):
+            shards[outcome.trajectory_id] = stored
+            new_rows += stored.rows
+        else:
+            failures[outcome.trajectory_id] = stored
+        save()
+
+    def report(done: int, total: int) -> None:
+        if on_progress is not None:
+            on_progress(done, total, new_rows)
+
+    run_batch(
+        _run_trajectory,
+        tasks,
+        workers,
+        store=store,
+        kept=reused,
+        on_progress=report,
+        on_loss="finished shards are kept in the manifest, so rerunning resumes",
+    )
+    return GenerateSummary(
         folder=folder,
         rows=sum(r.rows for r in shards.values()),
         trajectories=len(chosen),
@@ -432,13 +414,11 @@ def _generate_locked(
         failures=tuple(sorted(failures.items())),
         wall_time_s=time.perf_counter() - started,
     )
-    if progress:
-        _print_summary(console, summary)
-    return summary
 
 
 __all__ = [
     "GenerateSummary",
+    "ProgressCallback",
     "Runner",
     "dataset_folder",
     "default_trajectories",
