@@ -43,7 +43,7 @@ from needlers.metrics import trajectory_metrics
 from needlers.provenance import scene_sha256
 from needlers.recipes import Recipe, check_settings, fit_recipe, split_data
 from needlers.rollout import ElmController, run_insertion
-from needlers.simulation import Simulator
+from needlers.scenes import resolve_scene
 from needlers.training import TrainingData, TrainResult, fit_elm, frame_rmse, load_training_data
 from needlers.trajectories import MAX_TRAJECTORIES, Trajectory, exploration_curves
 
@@ -145,7 +145,7 @@ def _scene(data: TrainingData, scene_toml: str | None) -> str:
         )
     if scene_toml is None:
         return str(data.scene_toml)
-    resolved = Simulator(scene_toml).scene_toml
+    resolved = resolve_scene(scene_toml).scene_toml
     if data.scene_toml is not None and scene_sha256(resolved) != scene_sha256(data.scene_toml):
         raise SceneMismatchError(
             f"the DAgger scene (sha256 {scene_sha256(resolved)[:12]}) is not the scene dataset "

@@ -19,6 +19,7 @@ from typing import Any
 
 from needlers.elm import ELMRegressor
 from needlers.errors import ConfigError, InvalidParameterError, SceneMismatchError, SceneMismatchWarning
+from needlers.scenes import BUILTIN_SCENES, builtin_scene_text, resolve_scene
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -41,7 +42,7 @@ ALLOW_FLAG = "--allow-scene-mismatch"
 def scene_sha256(scene_text: str) -> str:
     """SHA-256 (hex) of a scene TOML document's values as canonical JSON.
 
-    Pass a *resolved* scene (``Simulator(scene).scene_toml``): the overrides alone would hash differently
+    Pass a *resolved* scene (``resolve_scene(scene).scene_toml``): the overrides alone would hash differently
     from the same scene written out in full.
     """
     try:
@@ -55,12 +56,9 @@ def scene_sha256(scene_text: str) -> str:
 @functools.lru_cache(maxsize=1)
 def _known_scenes() -> dict[str, str]:
     """Hash -> name of the built-in default scene and of every packaged scene."""
-    from needlers.scenes import BUILTIN_SCENES, builtin_scene_text
-    from needlers.simulation import Simulator  # the native core is only needed here
-
-    known = {scene_sha256(Simulator(None).scene_toml): DEFAULT_SCENE_NAME}
+    known = {scene_sha256(resolve_scene(None).scene_toml): DEFAULT_SCENE_NAME}
     for name in BUILTIN_SCENES:
-        known.setdefault(scene_sha256(Simulator(builtin_scene_text(name)).scene_toml), name)
+        known.setdefault(scene_sha256(resolve_scene(builtin_scene_text(name)).scene_toml), name)
     return known
 
 
@@ -84,10 +82,8 @@ def dataset_scene_toml(manifest: dict[str, Any]) -> str | None:
     text = configuration.get("scene_toml") if isinstance(configuration, dict) else None
     if not isinstance(text, str):
         return None
-    from needlers.simulation import Simulator
-
     try:
-        return Simulator(text).scene_toml
+        return resolve_scene(text).scene_toml
     except ConfigError:
         return text
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from needlers.errors import InvalidParameterError, NeedlersError
+from needlers.scenes import resolve_scene
 from needlers.simulation import Simulator
 
 if sys.version_info >= (3, 11):
@@ -102,7 +103,7 @@ def _toml(document: dict[str, Any], prefix: str = "") -> str:
 def refined_scene(scene_toml: str | None, factor: float) -> str:
     """The complete scene (every key, as TOML) of ``scene_toml`` at resolution ``factor`` (see the module
     notes for the rule); ``scene_toml`` is merged over the built-in default scene as everywhere else."""
-    resolved = tomllib.loads(Simulator(scene_toml).scene_toml)
+    resolved = tomllib.loads(resolve_scene(scene_toml).scene_toml)
     tissue = resolved["tissue"]
     grading = tissue.get("grading", {})
     if grading.get("enabled", False):
