@@ -89,3 +89,13 @@ def test_reproduce_quick_runs_the_four_stages_and_resumes(
         json.loads(manifest)["shards"]
         == json.loads((tmp_path / "datasets" / "straight-quick" / "_manifest.json").read_text())["shards"]
     )
+
+    # A smaller evaluation on the same dataset and models: 2 x 1 straight lines and 2 curves.
+    subset = runner.invoke(app, [*args, "--straight-grid", "2x1", "--curved-count", "2"])
+    assert subset.exit_code == 0, subset.output
+    assert subset.output.count("(kept)") == 2
+    assert pl.read_parquet(results / "results.parquet").height == 2 * (2 + 2)
+    assert pl.read_parquet(results / "paper" / "results.parquet").height == 2 + 2
+    assert "2/2" in (results / "reproduction.md").read_text()
+    refused = runner.invoke(app, [*args, "--curved-count", "3"])
+    assert refused.exit_code == 2 and "--curved-count" in refused.output, refused.output

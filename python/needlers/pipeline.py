@@ -169,6 +169,8 @@ def reproduce(
     on_stage: Callable[[str], None] | None = None,
     on_run: Callable[[int, int], None] | None = None,
     on_trajectory: ProgressCallback | None = None,
+    straight_grid: tuple[int, int] | None = None,
+    curved_count: int | None = None,
 ) -> ReproduceSummary:
     """Run the four stages (see the module notes) and return what they did.
 
@@ -179,6 +181,8 @@ def reproduce(
     ``on_stage(message)`` reports each stage (and what the dataset generation did); ``on_trajectory`` is
     passed to the dataset generation as its ``on_progress``, ``on_run`` to the evaluations. ``workers``:
     processes on this machine, or a :class:`~needlers.backend.Backend` (Ray) for every stage's simulations.
+    ``straight_grid`` (nx, ny) and ``curved_count`` evaluate on a smaller straight grid over the same range
+    and fewer curves (:func:`~needlers.evaluate.evaluation_sets`); the dataset and the models are the same.
     """
     started = time.perf_counter()
     as_backend(workers)
@@ -213,7 +217,14 @@ def reproduce(
 
     say(f"stage 3/4: evaluation of the inverse controller and the default recipe into {folder}")
     evaluation = evaluate(
-        trained.path, scene_toml=scene, workers=workers, out=folder, overwrite=True, on_run=on_run
+        trained.path,
+        scene_toml=scene,
+        workers=workers,
+        out=folder,
+        overwrite=True,
+        on_run=on_run,
+        straight_grid=straight_grid,
+        curved_count=curved_count,
     )
     say(f"stage 4/4: evaluation of the paper configuration into {folder / PAPER_FOLDER}")
     paper_evaluation = evaluate(
@@ -224,6 +235,8 @@ def reproduce(
         overwrite=True,
         on_run=on_run,
         controllers=("elm",),
+        straight_grid=straight_grid,
+        curved_count=curved_count,
     )
     wall_time_s = time.perf_counter() - started
     default_label = f"ELM, default recipe ({DEFAULT_RECIPE.preset} + {DEFAULT_RECIPE.dagger_rounds} DAgger)"

@@ -32,3 +32,7 @@ def parse_grid(text: str | None, option: str) -> tuple[int, int] | None:
             f"expected NXxNY with counts >= 1 (e.g. 15x7), got {text!r}", param_hint=option
         )
     return int(match[1]), int(match[2])
+
+
+STRAIGHT_GRID_HELP = "Straight endpoint grid (default: the scene's, 15x7); curves keep the scene's pitch."
+CURVED_COUNT_HELP = "Curved trajectories, even (default: the scene's, 200)."

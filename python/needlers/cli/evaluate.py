@@ -10,7 +10,14 @@ from rich.console import Console
 
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import ALLOW_SCENE_MISMATCH_HELP, MODEL_RUN_FLAGS, SCENE_HELP, parse_grid
+from needlers.cli._options import (
+    ALLOW_SCENE_MISMATCH_HELP,
+    CURVED_COUNT_HELP,
+    MODEL_RUN_FLAGS,
+    SCENE_HELP,
+    STRAIGHT_GRID_HELP,
+    parse_grid,
+)
 from needlers.cli._progress import run_bar
 from needlers.errors import InvalidParameterError
 from needlers.evaluate import EvaluationSummary, check_controllers
@@ -49,12 +56,10 @@ def evaluate(
         str | None,
         typer.Option(
             metavar="NXxNY",
-            help="Straight endpoint grid (default: the scene's, 15x7); curves keep the scene's pitch.",
+            help=STRAIGHT_GRID_HELP,
         ),
     ] = None,
-    curved_count: Annotated[
-        int | None, typer.Option(help="Curved trajectories, even (default: the scene's, 200).")
-    ] = None,
+    curved_count: Annotated[int | None, typer.Option(help=CURVED_COUNT_HELP)] = None,
     limit: Annotated[
         int | None, typer.Option(help="Only the first N trajectories of each set (quick runs).")
     ] = None,

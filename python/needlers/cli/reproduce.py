@@ -10,7 +10,7 @@ from rich.console import Console
 
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
-from needlers.cli._options import SCENE_HELP
+from needlers.cli._options import CURVED_COUNT_HELP, SCENE_HELP, STRAIGHT_GRID_HELP, parse_grid
 from needlers.cli._progress import generation_bar, run_bar
 from needlers.cli.evaluate import print_results
 from needlers.pipeline import reproduce as run_reproduce
@@ -43,6 +43,8 @@ def reproduce(
     overwrite: Annotated[
         bool, typer.Option("--overwrite", help="Regenerate a dataset folder made with another configuration.")
     ] = False,
+    straight_grid: Annotated[str | None, typer.Option(metavar="NXxNY", help=STRAIGHT_GRID_HELP)] = None,
+    curved_count: Annotated[int | None, typer.Option(help=CURVED_COUNT_HELP)] = None,
 ) -> None:
     """Generate the training dataset, train the default recipe's ELM and the paper's configuration, evaluate
     both against the inverse controller and write the paper's table (reproduction.md).
@@ -66,7 +68,8 @@ def reproduce(
         generation.stop()
         progress.stop()
 
-    with exit_on_error(cleanup=stop_bars):
+    counts = parse_grid(straight_grid, "--straight-grid")
+    with exit_on_error(cleanup=stop_bars, aliases={"curved_count": "--curved-count"}):
         summary = run_reproduce(
             out,
             workers=chosen_backend(ctx, backend, address, workers),
@@ -77,6 +80,8 @@ def reproduce(
             on_stage=on_stage,
             on_run=on_run,
             on_trajectory=on_trajectory,
+            straight_grid=counts,
+            curved_count=curved_count,
         )
     stop_bars()
     for label, trained in (("default recipe", summary.model), ("paper configuration", summary.paper_model)):
