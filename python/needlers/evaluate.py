@@ -25,7 +25,7 @@ import json
 import math
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -415,6 +415,65 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
+def _collect_runs(
+    planned: Sequence[tuple[str, str, Trajectory, Path]],
+    sets: Mapping[str, Sequence[Trajectory]],
+    failures: Sequence[tuple[str, str]],
+) -> tuple[pl.DataFrame, pl.DataFrame, dict[str, dict[str, pl.DataFrame]]]:
+    """Every finished run's rows (tagged with controller and set), the tip after each run's last step, and
+    the first trajectory of each set per controller (for the example plot)."""
+    failed = {name for name, _ in failures}
+    logs: list[pl.DataFrame] = []
+    finals: list[dict[str, Any]] = []
+    examples: dict[str, dict[str, pl.DataFrame]] = {}
+    for controller, set_name, t, path in planned:
+        state = _final_state(path) if path.name not in failed and path.is_file() else None
+        if state is None:
+            continue
+        log = pl.read_parquet(path).with_columns(
+            pl.lit(controller).alias("controller"), pl.lit(set_name).alias("set")
+        )
+        logs.append(log)
+        tip = dict(zip(("tip_x_mm", "tip_y_mm", "tip_z_mm"), state["tip_mm"], strict=True))
+        finals.append(
+            {"set": set_name, "controller": controller, "trajectory_id": t.trajectory_id, **tip}
+            | {"punctured": state["punctured"]}
+        )
+        if t.trajectory_id == sets[set_name][0].trajectory_id:
+            examples.setdefault(set_name, {})[controller] = log
+    if not logs:
+        raise DatasetError("every evaluation run failed: " + "; ".join(f"{n}: {e}" for n, e in failures))
+    frame = pl.concat(logs, how="vertical")
+    final_tips = pl.DataFrame(finals).with_columns(pl.col("trajectory_id").cast(frame["trajectory_id"].dtype))
+    return frame, final_tips, examples
+
+
+def _ordered(summary: pl.DataFrame, sets: Mapping[str, Sequence[Trajectory]]) -> pl.DataFrame:
+    """The summary rows in the sets' order, then the controllers'."""
+    set_order = {name: i for i, name in enumerate(sets)}
+    controller_order = {name: i for i, name in enumerate(CONTROLLERS)}
+    return summary.sort(
+        pl.col("set").replace_strict(set_order, return_dtype=pl.Int32),
+        pl.col("controller").replace_strict(controller_order, return_dtype=pl.Int32),
+    )
+
+
+def _command_times(frame: pl.DataFrame, model: ELMRegressor) -> pl.DataFrame:
+    """Command-time statistics per controller as logged, and of the model's NumPy prediction on a sample of
+    the ELM runs' inputs, for comparison."""
+    rows = [
+        command_time_stats(c, what, frame.filter(pl.col("controller") == c)["command_time_s"].to_numpy())
+        for c, what in (("inverse", "sensitivities + QP (native)"), ("elm", "network in the native step"))
+        if frame.filter(pl.col("controller") == c).height
+    ]
+    elm_inputs = frame.filter(pl.col("controller") == "elm").select(INPUT_COLUMNS).to_numpy()
+    if elm_inputs.shape[0]:
+        pick = np.random.default_rng(0).permutation(elm_inputs.shape[0])[:_PREDICT_SAMPLES]
+        bare = predict_times_s(model, elm_inputs[pick])
+        rows.append(command_time_stats("elm", "NumPy predict_one, for comparison", bare))
+    return pl.DataFrame(rows)
+
+
 def evaluate(
     model_path: str | Path,
     *,
@@ -498,49 +557,10 @@ def evaluate(
         on_loss="finished runs are kept, so rerunning resumes",
     )
 
-    failed = {name for name, _ in failures}
-    logs: list[pl.DataFrame] = []
-    finals: list[dict[str, Any]] = []
-    examples: dict[str, dict[str, pl.DataFrame]] = {}
-    for controller, set_name, t, path in planned:
-        state = _final_state(path) if path.name not in failed and path.is_file() else None
-        if state is None:
-            continue
-        log = pl.read_parquet(path).with_columns(
-            pl.lit(controller).alias("controller"), pl.lit(set_name).alias("set")
-        )
-        logs.append(log)
-        tip = dict(zip(("tip_x_mm", "tip_y_mm", "tip_z_mm"), state["tip_mm"], strict=True))
-        finals.append(
-            {"set": set_name, "controller": controller, "trajectory_id": t.trajectory_id, **tip}
-            | {"punctured": state["punctured"]}
-        )
-        if t.trajectory_id == sets[set_name][0].trajectory_id:
-            examples.setdefault(set_name, {})[controller] = log
-    if not logs:
-        raise DatasetError("every evaluation run failed: " + "; ".join(f"{n}: {e}" for n, e in failures))
-    frame = pl.concat(logs, how="vertical")
-    final_tips = pl.DataFrame(finals).with_columns(pl.col("trajectory_id").cast(frame["trajectory_id"].dtype))
+    frame, final_tips, examples = _collect_runs(planned, sets, failures)
     metrics = trajectory_metrics(frame, keys=("set", "controller", "trajectory_id"), final_tips=final_tips)
-    summary = summarise(metrics, by=("set", "controller"))
-    set_order = {name: i for i, name in enumerate(sets)}
-    controller_order = {name: i for i, name in enumerate(CONTROLLERS)}
-    summary = summary.sort(
-        pl.col("set").replace_strict(set_order, return_dtype=pl.Int32),
-        pl.col("controller").replace_strict(controller_order, return_dtype=pl.Int32),
-    )
-
-    timing_rows = [
-        command_time_stats(c, what, frame.filter(pl.col("controller") == c)["command_time_s"].to_numpy())
-        for c, what in (("inverse", "sensitivities + QP (native)"), ("elm", "network in the native step"))
-        if frame.filter(pl.col("controller") == c).height
-    ]
-    elm_inputs = frame.filter(pl.col("controller") == "elm").select(INPUT_COLUMNS).to_numpy()
-    if elm_inputs.shape[0]:
-        pick = np.random.default_rng(0).permutation(elm_inputs.shape[0])[:_PREDICT_SAMPLES]
-        bare = predict_times_s(model, elm_inputs[pick])
-        timing_rows.append(command_time_stats("elm", "NumPy predict_one, for comparison", bare))
-    times = pl.DataFrame(timing_rows)
+    summary = _ordered(summarise(metrics, by=("set", "controller")), sets)
+    times = _command_times(frame, model)
 
     metrics.write_parquet(folder / "results.parquet")
     text = _markdown(
