@@ -48,7 +48,6 @@ def start(**overrides: Any) -> None:
         "trajectories": TRAJECTORIES,
         "scene_toml": QUICK_SCENE,
         "workers": 1,
-        "progress": False,
         **overrides,
     }
     generate(arguments.pop("folder", unused_folder()), **arguments)
@@ -86,9 +85,14 @@ def test_generate_refuses_a_name_that_leaves_the_datasets_folder(bad: str) -> No
     refused(lambda: start(folder=bad), "name", bad)
 
 
-@given(st.sampled_from(["overwrite", "progress"]), st.sampled_from([None, 1, "yes", 0.0]))
-def test_generate_refuses_a_flag_that_is_no_bool(name: str, bad: Any) -> None:
-    refused(lambda: start(**{name: bad}), name, bad)
+@given(st.sampled_from([None, 1, "yes", 0.0]))
+def test_generate_refuses_a_flag_that_is_no_bool(bad: Any) -> None:
+    refused(lambda: start(overwrite=bad), "overwrite", bad)
+
+
+@given(st.sampled_from([1, "yes", 0.0, True, ["bar"]]))
+def test_generate_refuses_a_progress_callback_that_is_no_function(bad: Any) -> None:
+    refused(lambda: start(on_progress=bad), "on_progress", bad)
 
 
 # JSON values that no field of a manifest may take in place of its own.
