@@ -1,18 +1,21 @@
 //! Closed-loop insertion benchmark: the inverse controller steers the needle along a straight
-//! trajectory on the default scene (its mesh-converged graded foam), on the packaged `uniform-10mm`
-//! scene (the former default's uniform 10 mm foam) and on a finer uniform foam, and every stage of
-//! every step is timed.
+//! trajectory on the default scene (its mesh-converged graded foam), along a curve on it (the
+//! evaluation's 10 mm sine), on the packaged `uniform-10mm` scene (the former default's uniform
+//! 10 mm foam) and on a finer uniform foam, and every stage of every step is timed.
 //! Prints medians and interquartile ranges per stage (ms) and writes them as JSON when
 //! `NEEDLERS_BENCH_JSON` names a file.
 //!
 //! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
 //! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm);
-//! `NEEDLERS_BENCH_SCENES=default` (or `uniform-10mm`, `fine`, comma-separated) runs only those scenes.
+//! `NEEDLERS_BENCH_SCENES=default` (or `default-curved`, `uniform-10mm`, `fine`, comma-separated)
+//! runs only those cases.
 //!
-//! Each scene runs twice: with its default solver (the tissue's factorisation kept while element
-//! rotations stay within `simulation.tangent_max_rotation_rad`) and with the straightforward
-//! refactor-every-step solver (`tangent_max_rotation_rad = 0`), so the ratio is measured in the same
-//! run. Besides the medians the table gives each stage's mean, which is what a long job pays when
+//! Each case runs three times: with the default solver (the tissue's factorisation kept while
+//! element rotations stay within `simulation.tangent_max_rotation_rad`, and the tissue's responses
+//! at the constraint points kept with it), with the same factorisation but the point responses
+//! solved again every step (the solver before they were kept), and with the straightforward
+//! refactor-every-step solver (`tangent_max_rotation_rad = 0`), so the ratios are measured in the
+//! same run. Besides the medians the table gives each stage's mean, which is what a long job pays when
 //! only some steps refactorise.
 
 use std::fmt::Write as _;
@@ -28,11 +31,44 @@ struct Case {
     name: &'static str,
     config: SceneConfig,
     depth_m: f64,
+    /// Amplitude (m) of the sine along x added to the straight line (0: straight).
+    sine_m: f64,
 }
 
-/// The two solvers each scene runs with: label and tangent tolerance (`None`: the scene's own).
-const SOLVERS: [(&str, Option<f64>); 2] =
-    [("default solver", None), ("refactor every step", Some(0.0))];
+/// A solver each case runs with.
+#[derive(Clone, Copy)]
+struct Solver {
+    label: &'static str,
+    /// Tangent tolerance (rad; `None`: the scene's own).
+    tangent_rad: Option<f64>,
+    keep_point_responses: bool,
+}
+
+const SOLVERS: [Solver; 3] = [
+    Solver {
+        label: "default solver",
+        tangent_rad: None,
+        keep_point_responses: true,
+    },
+    Solver {
+        label: "point responses every step",
+        tangent_rad: None,
+        keep_point_responses: false,
+    },
+    Solver {
+        label: "refactor every step",
+        tangent_rad: Some(0.0),
+        keep_point_responses: false,
+    },
+];
+
+/// The target at path length `s` (m): the chord to `end` plus `sine_m sin(pi u / S)` along x, `u`
+/// the distance along the chord of length `S` (the evaluation's curves, `needlers.trajectories`).
+fn target_at(end: &Vector3<f64>, sine_m: f64, s: f64) -> Vector3<f64> {
+    let chord = end.norm();
+    let u = s.min(chord);
+    end * (s / chord) + Vector3::x() * (sine_m * (std::f64::consts::PI * u / chord).sin())
+}
 
 fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -59,13 +95,15 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 /// Runs one scene with one solver; returns the mean total step time (ms).
-fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f64> {
+fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
     let mut config = case.config.clone();
-    if let Some(tolerance) = solver.1 {
+    if let Some(tolerance) = solver.tangent_rad {
         config.simulation.tangent_max_rotation_rad = tolerance;
     }
     let nodes = config.tissue.node_count();
     let mut sim = ControlledInsertion::new(&config)?;
+    sim.insertion_mut()
+        .set_keep_point_responses(solver.keep_point_responses);
     let dofs = sim.insertion().tissue().dof_count();
     let end = Vector3::new(0.0, 0.0, case.depth_m);
     let v = config.controller.insertion_speed_m_s * sim.insertion().dt_s();
@@ -77,9 +115,9 @@ fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f6
     let wall = Instant::now();
     for k in 0..steps {
         let travelled = ((k + 1) as f64 * v).min(case.depth_m);
-        let target = end * (travelled / case.depth_m);
+        let target = target_at(&end, case.sine_m, travelled);
         // The look-ahead target continues straight on past the end, as in the Python rollout.
-        let ahead = end * ((travelled + sim.inverse().lookahead_m()) / case.depth_m);
+        let ahead = target_at(&end, case.sine_m, travelled + sim.inverse().lookahead_m());
         let (report, command) = sim.step_inverse(&target, Some(&ahead))?;
         timings.push(report.timings);
         commands.push(command.time_s);
@@ -92,7 +130,7 @@ fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f6
         "\n{}, {} ({} nodes, {} tissue DOFs, {} steps to {:.0} mm, wall {:.1} s, up to {} constraint rows, \
          tissue refactorised on {:.1} % of steps)",
         case.name,
-        solver.0,
+        solver.label,
         nodes,
         dofs,
         steps,
@@ -108,7 +146,7 @@ fn run(case: &Case, solver: (&str, Option<f64>), json: &mut String) -> Result<f6
     let _ = write!(
         json,
         "{{\"case\":\"{}\",\"solver\":\"{}\",\"nodes\":{nodes},\"tissue_dofs\":{dofs},\"steps\":{steps},\"wall_s\":{wall_s:.3},\"refactorized_share\":{share:.4},\"stages_ms\":{{",
-        case.name, solver.0
+        case.name, solver.label
     );
     let mut first = true;
     let mut stages: Vec<(&str, Vec<f64>)> = STAGES
@@ -142,22 +180,31 @@ fn main() -> Result<()> {
             name: "default scene (graded 7 mm foam)",
             config: SceneConfig::default_scene()?,
             depth_m,
+            sine_m: 0.0,
+        },
+        Case {
+            name: "default scene, curved (10 mm sine along x)",
+            config: SceneConfig::default_scene()?,
+            depth_m,
+            sine_m: 0.01,
         },
         Case {
             name: "uniform-10mm scene (the former default's foam)",
             config: SceneConfig::packaged("uniform-10mm")?,
             depth_m,
+            sine_m: 0.0,
         },
         Case {
             name: "fine foam (16 x 16 x 18 cells)",
             config: SceneConfig::from_toml_with_defaults("[tissue]\ncells = [16, 16, 18]\n")?,
             depth_m: depth_m.min(0.04),
+            sine_m: 0.0,
         },
     ];
     let only = std::env::var("NEEDLERS_BENCH_SCENES").ok();
     let selected = cases
         .iter()
-        .zip(["default", "uniform-10mm", "fine"])
+        .zip(["default", "default-curved", "uniform-10mm", "fine"])
         .filter(|(_, key)| {
             only.as_deref()
                 .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))
@@ -172,11 +219,14 @@ fn main() -> Result<()> {
             means.push(run(case, solver, &mut json)?);
         }
         println!(
-            "{}: mean step {:.3} ms against {:.3} ms refactorising every step ({:.2}x faster)",
+            "{}: mean step {:.3} ms against {:.3} ms solving the point responses every step \
+             ({:.2}x faster) and {:.3} ms refactorising every step ({:.2}x faster)",
             case.name,
             means[0],
             means[1],
-            means[1] / means[0]
+            means[1] / means[0],
+            means[2],
+            means[2] / means[0]
         );
     }
     json.push(']');

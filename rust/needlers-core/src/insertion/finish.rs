@@ -100,8 +100,8 @@ impl Insertion {
         let w = &mut self.work;
         let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());
         let mut dv_n = dv_base.to_vec();
-        w.tissue_scratch.clear();
-        w.tissue_scratch.resize(nt, 0.0);
+        w.block_impulses.clear();
+        w.block_impulses.resize(w.blocks.len(), Vector3::zeros());
         for (c, &l) in w.lambda.iter().enumerate() {
             if l == 0.0 {
                 continue;
@@ -109,11 +109,18 @@ impl Insertion {
             for (d, x) in dv_n.iter_mut().zip(&w.xn[c * nn..(c + 1) * nn]) {
                 *d += dt * l * x;
             }
-            for (d, y) in w.tissue_scratch.iter_mut().zip(&w.yt[c * nt..(c + 1) * nt]) {
-                *d -= dt * l * y;
+            w.block_impulses[w.row_blocks[c]] -= dt * l * w.row_dirs[c];
+        }
+        // -h A_t^-1 H_t^T lambda = P^T L^-T sum_p Y_p f_p (f_p: each point's -h sum_r d_r lambda_r):
+        // the backward half of one solve.
+        w.tissue_scratch.clear();
+        w.tissue_scratch.resize(nt, 0.0);
+        for (b, f) in w.block_impulses.iter().enumerate() {
+            if *f != Vector3::zeros() {
+                w.responses
+                    .add_response(w.block_slots[b], f, &mut w.tissue_scratch);
             }
         }
-        // -h A_t^-1 H_t^T lambda = P^T L^-T (-h Y_t lambda): the backward half of one solve.
         self.tissue.backward_with_factor(&mut w.tissue_scratch)?;
         self.needle.apply_correction(&dv_n)?;
         self.tissue.apply_correction(&w.tissue_scratch)

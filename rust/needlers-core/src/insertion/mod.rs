@@ -23,6 +23,7 @@ mod frame;
 mod interface;
 mod material;
 mod motion;
+mod point_response;
 mod report;
 mod rows;
 mod sensitivity;

@@ -1,4 +1,5 @@
-//! Constraint blocks and their sparse Jacobian rows on the needle's and the tissue's free DOFs.
+//! Constraint blocks and their sparse Jacobian rows on the needle's free DOFs (the tissue side of a
+//! row is its direction at the block's material point, see `point_response`).
 
 use nalgebra::{SMatrix, Vector3};
 
@@ -98,25 +99,6 @@ pub fn needle_row(element: usize, jacobian: &SMatrix<f64, 3, 12>, dir: &Vector3<
         }
         for k in 0..6 {
             row.push(6 * (node - 1) + k, g[6 * local + k]);
-        }
-    }
-    row
-}
-
-/// Tissue row `dir^T (sum_k w_k e_{node k})` on the reduced (free) DOFs; fixed nodes drop out.
-/// `dof_of_node` gives the first reduced DOF of a node (`x`, then `y`, `z`).
-pub fn tissue_row(
-    material: &MaterialPoint,
-    tets: &[[usize; 4]],
-    dof_of_node: impl Fn(usize) -> Option<usize>,
-    dir: &Vector3<f64>,
-) -> SparseRow {
-    let mut row = SparseRow::new();
-    for (k, &node) in tets[material.tet].iter().enumerate() {
-        if let Some(d) = dof_of_node(node) {
-            for c in 0..3 {
-                row.push(d + c, material.weights[k] * dir[c]);
-            }
         }
     }
     row

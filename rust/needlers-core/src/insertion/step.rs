@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, SVector, Vector3};
 use super::frame::frame_around;
 use super::material::MaterialPoint;
 use super::report::StageTimings;
-use super::rows::{needle_row, tissue_row, Block, BlockKind};
+use super::rows::{needle_row, Block, BlockKind};
 use super::system::Insertion;
 use crate::constraints::{Law, SolveReport};
 use crate::error::{NeedlersError, Result};
@@ -171,12 +171,14 @@ impl Insertion {
         Ok(())
     }
 
-    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, `Y_t = L_t^-1 P_t H_t^T`, `G_t = Y_t^T Y_t` and `W`.
+    /// Rows, free violations, `X_n = A_n^-1 H_n^T`, the tissue points' responses (`point_response`),
+    /// `G_t = H_t A_t^-1 H_t^T` and `W`.
     fn build_compliance(&mut self, dt: f64) -> Result<()> {
         let w = &mut self.work;
         w.laws.clear();
         w.needle_rows.clear();
-        w.tissue_rows.clear();
+        w.row_dirs.clear();
+        w.row_blocks.clear();
         w.delta_free.clear();
         self.needle
             .predicted_configuration(&mut w.needle_positions, &mut w.needle_orientations);
@@ -185,7 +187,7 @@ impl Insertion {
         let x_free = self.tissue.predicted_positions();
         let x_now = self.tissue.positions();
         let relaxation = interface_relaxation(dt, self.tissue.rayleigh().stiffness);
-        for block in &w.blocks {
+        for (b, block) in w.blocks.iter().enumerate() {
             w.laws.push(block.law);
             let point = self.needle.centreline_point(block.element, block.s)?;
             let free_point = centreline_point_of(
@@ -201,12 +203,8 @@ impl Insertion {
             for (k, dir) in block.frame[..block.law.rows()].iter().enumerate() {
                 w.needle_rows
                     .push(needle_row(block.element, &point.jacobian, dir));
-                w.tissue_rows.push(tissue_row(
-                    &block.material,
-                    tets,
-                    |n| self.tissue.dof_of_node(n),
-                    dir,
-                ));
+                w.row_dirs.push(*dir);
+                w.row_blocks.push(b);
                 let held = if relaxed_row(block.kind, k) {
                     relaxation * dir.dot(&stretch)
                 } else {
@@ -217,7 +215,7 @@ impl Insertion {
             }
         }
         let m = w.delta_free.len();
-        let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());
+        let nn = self.needle.free_dofs();
         // Needle: all rows in one banded pass, row-major so the inner loops run over the rows.
         w.xn_rows.clear();
         w.xn_rows.resize(nn * m, 0.0);
@@ -234,28 +232,22 @@ impl Insertion {
                 w.xn[c * nn + i] = v;
             }
         }
-        // Tissue: H_t A_t^-1 H_t^T = Y^T Y with Y = L^-1 P H_t^T: a forward solve restricted to
-        // the supernodes each row reaches (no backward solve) and the Gram product per supernode.
-        w.rows_ptr.clear();
-        w.rows_idx.clear();
-        w.rows_val.clear();
-        w.rows_ptr.push(0);
-        for row in &w.tissue_rows {
-            for (i, v) in row.entries() {
-                w.rows_idx.push(i);
-                w.rows_val.push(v);
-            }
-            w.rows_ptr.push(w.rows_idx.len());
-        }
-        w.yt.resize(nt * m, 0.0);
-        w.gt = DMatrix::zeros(m, m);
-        self.tissue.forward_gram_with_factor(
-            &w.rows_ptr,
-            &w.rows_idx,
-            &w.rows_val,
-            &mut w.yt,
-            w.gt.as_mut_slice(),
+        // Tissue: row pair (r, c) of H_t A_t^-1 H_t^T is d_r^T G_pq d_c for their blocks' points.
+        w.responses.update(
+            &mut self.tissue,
+            w.blocks.iter().map(|b| b.material),
+            &mut w.block_slots,
         )?;
+        w.gt = DMatrix::zeros(m, m);
+        for c in 0..m {
+            let (slot_c, dir_c) = (w.block_slots[w.row_blocks[c]], w.row_dirs[c]);
+            for r in 0..=c {
+                let slot_r = w.block_slots[w.row_blocks[r]];
+                let v = w.row_dirs[r].dot(&(w.responses.gram(slot_r, slot_c) * dir_c));
+                w.gt[(r, c)] = v;
+                w.gt[(c, r)] = v;
+            }
+        }
         let h2 = dt * dt;
         w.w = DMatrix::zeros(m, m);
         for c in 0..m {

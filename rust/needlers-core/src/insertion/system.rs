@@ -6,6 +6,7 @@ use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use super::build::{build_needle, build_tissue};
 use super::interface::Interface;
 use super::material::MaterialPoint;
+use super::point_response::PointResponses;
 use super::rows::{Block, SparseRow};
 use crate::constraints::{ConstraintSolver, Law, SolveReport};
 use crate::error::Result;
@@ -48,20 +49,21 @@ pub(crate) struct StepWork {
     pub(crate) blocks: Vec<Block>,
     pub(crate) laws: Vec<Law>,
     pub(crate) needle_rows: Vec<SparseRow>,
-    pub(crate) tissue_rows: Vec<SparseRow>,
+    /// Direction and block of each row (the tissue side of row `r` is `d_r^T E_p` at its block's
+    /// material point `p`).
+    pub(crate) row_dirs: Vec<Vector3<f64>>,
+    pub(crate) row_blocks: Vec<usize>,
     /// `A_n^-1 H_n^T`, needle free DOFs x rows, column-major.
     pub(crate) xn: Vec<f64>,
     /// The same, row-major (the layout of the multi-column banded solve).
     pub(crate) xn_rows: Vec<f64>,
-    /// `Y_t = L_t^-1 P_t H_t^T` (the forward half of `A_t^-1 H_t^T`, with the tissue factorisation
-    /// `A_t = P_t^T L_t L_t^T P_t`), tissue reduced DOFs x rows, column-major.
-    pub(crate) yt: Vec<f64>,
-    /// `G_t = H_t A_t^-1 H_t^T = Y_t^T Y_t` (m/(N s) per unit impulse, before the `h^2`), rows x rows.
+    /// The tissue's responses at the blocks' material points, and each block's slot in it.
+    pub(crate) responses: PointResponses,
+    pub(crate) block_slots: Vec<usize>,
+    /// `G_t = H_t A_t^-1 H_t^T` (m/(N s) per unit impulse, before the `h^2`), rows x rows.
     pub(crate) gt: DMatrix<f64>,
-    /// `H_t^T` in CSC form (one column per row), the input of the sparse forward solve.
-    pub(crate) rows_ptr: Vec<usize>,
-    pub(crate) rows_idx: Vec<usize>,
-    pub(crate) rows_val: Vec<f64>,
+    /// Impulse of each block on the tissue in the correction (N s).
+    pub(crate) block_impulses: Vec<Vector3<f64>>,
     /// Compliance (m/N), the interface compliance included.
     pub(crate) w: DMatrix<f64>,
     /// Interface compliance of each row (m/N), on the diagonal of `w` (0 for the tip's axial row
@@ -184,6 +186,14 @@ impl Insertion {
             time_s: 0.0,
             support_motion,
         })
+    }
+
+    /// Whether the tissue's responses at the constraint points are kept from step to step while
+    /// its factorisation is (the default; `point_response`), or solved again for every point at
+    /// every step, the reference the kept path is tested and benchmarked against. Both give the
+    /// same steps up to round-off.
+    pub fn set_keep_point_responses(&mut self, keep: bool) {
+        self.work.responses.solve_every_step = !keep;
     }
 
     /// The configuration the scene was built from.

@@ -52,6 +52,8 @@ pub struct SparseCholesky {
     /// Buffers of the sparse forward solve and Gram product.
     gram_work: gram::GramWork,
     factorized: bool,
+    /// Numeric factorisations so far: identifies the current factor (see [`SparseCholesky::generation`]).
+    generation: u64,
 }
 
 impl std::fmt::Debug for SparseCholesky {
@@ -141,6 +143,7 @@ impl SparseCholesky {
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
+            generation: 0,
         })
     }
 
@@ -162,6 +165,12 @@ impl SparseCholesky {
         )
     }
 
+    /// Count of numeric factorisations started so far: a solve's result stays valid while this
+    /// is unchanged and the last factorisation succeeded.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
     /// Numeric factorisation of the matrix whose lower triangle, in the pattern's slot order, is
     /// `values`. Errors with [`NeedlersError::Solver`] when the matrix is not positive definite
     /// (the pivot index is reported in the permuted order).
@@ -174,6 +183,7 @@ impl SparseCholesky {
             ));
         }
         self.factorized = false;
+        self.generation += 1;
         let a = SparseColMatRef::new(self.pattern.as_ref(), values);
         self.symbolic
             .factorize_numeric_llt(

@@ -274,6 +274,12 @@ impl Tissue {
         self.system.cholesky.backward_in_place(y)
     }
 
+    /// Identifies the factorisation the solves of phase (c) use: it changes whenever the system
+    /// matrix is factorised again, so a solve's result may be kept while it does not.
+    pub fn factor_generation(&self) -> u64 {
+        self.system.cholesky.generation()
+    }
+
     /// The solves of phase (c) need the factorisation of a step in progress.
     fn require_factor(&self, caller: &str) -> Result<()> {
         if self.step.phase == Phase::Idle {

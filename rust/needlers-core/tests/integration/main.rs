@@ -19,6 +19,7 @@ mod insertion_interface;
 mod insertion_interface_damping;
 mod insertion_inversion;
 mod insertion_motion;
+mod insertion_point_responses;
 mod insertion_sensitivity;
 mod insertion_tangent;
 mod mesh_box;

@@ -1,0 +1,221 @@
+//! The tissue's response at the constraint points, kept while its factorisation is.
+//!
+//! A block's tissue rows are `d^T E_p`, where `E_p` (3 x n) maps the reduced DOFs to the
+//! displacement of the block's material point `p` (its barycentric weights on the free nodes of
+//! its tetrahedron) and the direction `d` follows the needle from step to step. The point is
+//! fixed in the material, so with `A = P^T L L^T P`
+//!
+//! ```text
+//! Y_p = L^-1 P E_p^T   (n x 3)        G_pq = Y_p^T Y_q = E_p A^-1 E_q^T   (3 x 3)
+//! ```
+//!
+//! depend only on the points and the factorisation, and a row pair's compliance is
+//! `d_r^T G_pq d_c`. The factorisation is kept on most steps (`simulation.tangent_max_rotation_rad`),
+//! so a step solves only for the points it has not met since the last factorisation: the tip's
+//! (it moves through the material) and each new coupling point. Storing `Y_p` rather than the
+//! rows' `Y` also serves the correction: `A^-1 H^T lambda = P^T L^-T sum_p Y_p f_p` with the
+//! point's force `f_p = sum_r d_r lambda_r`.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::material::MaterialPoint;
+use crate::error::Result;
+use crate::tissue::Tissue;
+
+/// A stored point.
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    material: MaterialPoint,
+    /// Holds the response of `material` for the current factorisation.
+    live: bool,
+    /// Asked for in the current update.
+    used: bool,
+}
+
+/// `Y_p` and `G_pq` of the points of the last steps, for one tissue's current factorisation.
+#[derive(Debug, Default)]
+pub(crate) struct PointResponses {
+    /// Solve for every point at every update (the reference path, for tests and benchmarks).
+    pub(crate) solve_every_step: bool,
+    /// [`Tissue::factor_generation`] the stored responses were solved with.
+    generation: Option<u64>,
+    /// Reduced DOFs: the height of each column of `y`.
+    dim: usize,
+    slots: Vec<Slot>,
+    /// `Y_p`, three columns of `dim` per slot, column-major: slot `s` from `3 s dim`.
+    y: Vec<f64>,
+    /// `G_st` at `gram[s * capacity + t]`.
+    gram: Vec<Matrix3<f64>>,
+    capacity: usize,
+    /// Slots solved in the current update.
+    fresh: Vec<usize>,
+    /// The fresh points' `E_p^T` in CSC form, their `Y` and Gram matrix.
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    fresh_y: Vec<f64>,
+    fresh_gram: Vec<f64>,
+    /// Rows where a fresh point's columns are non-zero.
+    support: Vec<usize>,
+}
+
+impl PointResponses {
+    /// Makes the responses of `materials` available, solving for those not stored with the
+    /// tissue's current factorisation, and writes each one's slot into `slot_of`. Points not asked
+    /// for are dropped (their slots are reused by later updates).
+    pub(crate) fn update(
+        &mut self,
+        tissue: &mut Tissue,
+        materials: impl Iterator<Item = MaterialPoint>,
+        slot_of: &mut Vec<usize>,
+    ) -> Result<()> {
+        let generation = tissue.factor_generation();
+        let dim = tissue.dof_count();
+        if self.solve_every_step || self.generation != Some(generation) || self.dim != dim {
+            self.slots.clear();
+            self.generation = Some(generation);
+            self.dim = dim;
+        }
+        for slot in &mut self.slots {
+            slot.used = false;
+        }
+        slot_of.clear();
+        self.fresh.clear();
+        for material in materials {
+            let found = self
+                .slots
+                .iter()
+                .position(|s| s.live && s.material == material);
+            let s = match found {
+                Some(s) => s,
+                None => {
+                    let s = match self.slots.iter().position(|s| !s.live) {
+                        Some(s) => s,
+                        None => {
+                            self.slots.push(Slot {
+                                material,
+                                live: false,
+                                used: false,
+                            });
+                            self.slots.len() - 1
+                        }
+                    };
+                    self.slots[s] = Slot {
+                        material,
+                        live: true,
+                        used: false,
+                    };
+                    self.fresh.push(s);
+                    s
+                }
+            };
+            self.slots[s].used = true;
+            slot_of.push(s);
+        }
+        for slot in &mut self.slots {
+            slot.live &= slot.used;
+        }
+        self.reserve();
+        self.solve_fresh(tissue)
+    }
+
+    /// Grows the storage to the slot count (the Gram blocks keep their places).
+    fn reserve(&mut self) {
+        let n = self.slots.len();
+        if self.y.len() < 3 * n * self.dim {
+            self.y.resize(3 * n * self.dim, 0.0);
+        }
+        if n > self.capacity {
+            let capacity = n.max(2 * self.capacity).max(16);
+            let mut gram = vec![Matrix3::zeros(); capacity * capacity];
+            for s in 0..self.capacity {
+                for t in 0..self.capacity {
+                    gram[s * capacity + t] = self.gram[s * self.capacity + t];
+                }
+            }
+            self.gram = gram;
+            self.capacity = capacity;
+        }
+    }
+
+    /// Solves for the fresh slots: their `Y` by a sparse forward solve, their Gram blocks among
+    /// themselves from it and against the stored slots over the rows they reach.
+    fn solve_fresh(&mut self, tissue: &mut Tissue) -> Result<()> {
+        let q = self.fresh.len();
+        if q == 0 {
+            return Ok(());
+        }
+        let n = self.dim;
+        self.col_ptr.clear();
+        self.row_idx.clear();
+        self.values.clear();
+        self.col_ptr.push(0);
+        let tets = tissue.mesh().tets();
+        for &s in &self.fresh {
+            let material = self.slots[s].material;
+            for axis in 0..3 {
+                for (node, &weight) in tets[material.tet].iter().zip(&material.weights) {
+                    if let Some(d) = tissue.dof_of_node(*node) {
+                        self.row_idx.push(d + axis);
+                        self.values.push(weight);
+                    }
+                }
+                self.col_ptr.push(self.row_idx.len());
+            }
+        }
+        self.fresh_y.resize(3 * q * n, 0.0);
+        self.fresh_gram.resize(9 * q * q, 0.0);
+        tissue.forward_gram_with_factor(
+            &self.col_ptr,
+            &self.row_idx,
+            &self.values,
+            &mut self.fresh_y,
+            &mut self.fresh_gram,
+        )?;
+        let m = 3 * q;
+        for (a, &s) in self.fresh.iter().enumerate() {
+            self.y[3 * s * n..3 * (s + 1) * n]
+                .copy_from_slice(&self.fresh_y[3 * a * n..3 * (a + 1) * n]);
+            for (b, &t) in self.fresh.iter().enumerate() {
+                self.gram[s * self.capacity + t] =
+                    Matrix3::from_fn(|i, j| self.fresh_gram[(3 * b + j) * m + 3 * a + i]);
+            }
+        }
+        for &s in &self.fresh {
+            let ys = &self.y[3 * s * n..3 * (s + 1) * n];
+            self.support.clear();
+            self.support.extend(
+                (0..n).filter(|&r| ys[r] != 0.0 || ys[n + r] != 0.0 || ys[2 * n + r] != 0.0),
+            );
+            for t in 0..self.slots.len() {
+                if !self.slots[t].live || self.fresh.contains(&t) {
+                    continue;
+                }
+                let yt = &self.y[3 * t * n..3 * (t + 1) * n];
+                let block = Matrix3::from_fn(|i, j| {
+                    let (a, b) = (&ys[i * n..(i + 1) * n], &yt[j * n..(j + 1) * n]);
+                    self.support.iter().map(|&r| a[r] * b[r]).sum()
+                });
+                self.gram[s * self.capacity + t] = block;
+                self.gram[t * self.capacity + s] = block.transpose();
+            }
+        }
+        Ok(())
+    }
+
+    /// `G_st = E_s A^-1 E_t^T` of two slots of the last update (m/(N s) per unit impulse).
+    pub(crate) fn gram(&self, s: usize, t: usize) -> &Matrix3<f64> {
+        &self.gram[s * self.capacity + t]
+    }
+
+    /// `out += Y_s f` for slot `s` of the last update and a point force `f`.
+    pub(crate) fn add_response(&self, s: usize, f: &Vector3<f64>, out: &mut [f64]) {
+        let n = self.dim;
+        let y = &self.y[3 * s * n..3 * (s + 1) * n];
+        let (yx, rest) = y.split_at(n);
+        let (yy, yz) = rest.split_at(n);
+        for (((o, a), b), c) in out.iter_mut().zip(yx).zip(yy).zip(yz) {
+            *o += f.x * a + f.y * b + f.z * c;
+        }
+    }
+}
