@@ -112,7 +112,7 @@ impl Insertion {
             w.block_impulses[w.row_blocks[c]] -= dt * l * w.row_dirs[c];
         }
         // -h A_t^-1 H_t^T lambda = P^T L^-T sum_p Y_p f_p (f_p: each point's -h sum_r d_r lambda_r):
-        // the backward half of one solve.
+        // its forward half joins the free motion's before the step's one backward solve.
         w.tissue_scratch.clear();
         w.tissue_scratch.resize(nt, 0.0);
         for (b, f) in w.block_impulses.iter().enumerate() {
@@ -121,9 +121,8 @@ impl Insertion {
                     .add_response(w.block_slots[b], f, &mut w.tissue_scratch);
             }
         }
-        self.tissue.backward_with_factor(&mut w.tissue_scratch)?;
         self.needle.apply_correction(&dv_n)?;
-        self.tissue.apply_correction(&w.tissue_scratch)
+        self.tissue.finish_half_solved(&w.tissue_scratch)
     }
 
     /// Forces per block kind from the final `lambda`.

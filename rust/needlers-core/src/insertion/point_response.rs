@@ -13,8 +13,10 @@
 //! `d_r^T G_pq d_c`. The factorisation is kept on most steps (`simulation.tangent_max_rotation_rad`),
 //! so a step solves only for the points it has not met since the last factorisation: the tip's
 //! (it moves through the material) and each new coupling point. Storing `Y_p` rather than the
-//! rows' `Y` also serves the correction: `A^-1 H^T lambda = P^T L^-T sum_p Y_p f_p` with the
-//! point's force `f_p = sum_r d_r lambda_r`.
+//! rows' `Y` also serves the free motion and the correction: the point's free increment is
+//! `E_p A^-1 b = Y_p^T L^-1 P b`, and `A^-1 H^T lambda = P^T L^-T sum_p Y_p f_p` with the point's
+//! force `f_p = sum_r d_r lambda_r`, so the step needs one forward and one backward solve
+//! (`Tissue::free_motion_forward`).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -55,8 +57,9 @@ pub(crate) struct PointResponses {
     values: Vec<f64>,
     fresh_y: Vec<f64>,
     fresh_gram: Vec<f64>,
-    /// Rows where a fresh point's columns are non-zero.
-    support: Vec<usize>,
+    /// Per slot, the rows where its columns are non-zero (its reach in the factor): the products
+    /// with `Y_p` run over these only.
+    supports: Vec<Vec<usize>>,
 }
 
 impl PointResponses {
@@ -125,6 +128,9 @@ impl PointResponses {
         if self.y.len() < 3 * n * self.dim {
             self.y.resize(3 * n * self.dim, 0.0);
         }
+        if self.supports.len() < n {
+            self.supports.resize_with(n, Vec::new);
+        }
         if n > self.capacity {
             let capacity = n.max(2 * self.capacity).max(16);
             let mut gram = vec![Matrix3::zeros(); capacity * capacity];
@@ -183,10 +189,15 @@ impl PointResponses {
         }
         for &s in &self.fresh {
             let ys = &self.y[3 * s * n..3 * (s + 1) * n];
-            self.support.clear();
-            self.support.extend(
+            let support = &mut self.supports[s];
+            support.clear();
+            support.extend(
                 (0..n).filter(|&r| ys[r] != 0.0 || ys[n + r] != 0.0 || ys[2 * n + r] != 0.0),
             );
+        }
+        for &s in &self.fresh {
+            let ys = &self.y[3 * s * n..3 * (s + 1) * n];
+            let support = &self.supports[s];
             for t in 0..self.slots.len() {
                 if !self.slots[t].live || self.fresh.contains(&t) {
                     continue;
@@ -194,7 +205,7 @@ impl PointResponses {
                 let yt = &self.y[3 * t * n..3 * (t + 1) * n];
                 let block = Matrix3::from_fn(|i, j| {
                     let (a, b) = (&ys[i * n..(i + 1) * n], &yt[j * n..(j + 1) * n]);
-                    self.support.iter().map(|&r| a[r] * b[r]).sum()
+                    support.iter().map(|&r| a[r] * b[r]).sum()
                 });
                 self.gram[s * self.capacity + t] = block;
                 self.gram[t * self.capacity + s] = block.transpose();
@@ -210,12 +221,28 @@ impl PointResponses {
 
     /// `out += Y_s f` for slot `s` of the last update and a point force `f`.
     pub(crate) fn add_response(&self, s: usize, f: &Vector3<f64>, out: &mut [f64]) {
+        let (yx, yy, yz) = self.columns(s);
+        for &r in &self.supports[s] {
+            out[r] += f.x * yx[r] + f.y * yy[r] + f.z * yz[r];
+        }
+    }
+
+    /// `Y_s^T z` for slot `s` of the last update: with `z = L^-1 P b`, the displacement map's
+    /// product `E_s A^-1 b`.
+    pub(crate) fn project(&self, s: usize, z: &[f64]) -> Vector3<f64> {
+        let (yx, yy, yz) = self.columns(s);
+        let mut p = Vector3::zeros();
+        for &r in &self.supports[s] {
+            p += Vector3::new(yx[r], yy[r], yz[r]) * z[r];
+        }
+        p
+    }
+
+    fn columns(&self, s: usize) -> (&[f64], &[f64], &[f64]) {
         let n = self.dim;
         let y = &self.y[3 * s * n..3 * (s + 1) * n];
         let (yx, rest) = y.split_at(n);
         let (yy, yz) = rest.split_at(n);
-        for (((o, a), b), c) in out.iter_mut().zip(yx).zip(yy).zip(yz) {
-            *o += f.x * a + f.y * b + f.z * c;
-        }
+        (yx, yy, yz)
     }
 }

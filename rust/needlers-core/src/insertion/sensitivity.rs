@@ -154,7 +154,7 @@ impl Insertion {
                         .map(|(k, f)| f * w.gt[(r0 + k, c)])
                         .sum()
                 };
-                let mut final0 = b.material.position(tets, self.tissue.predicted_positions());
+                let mut final0 = w.block_free_m[entry];
                 for (c, &l) in w.lambda0.iter().enumerate() {
                     if l != 0.0 {
                         final0 -= dt * dt * l * ex(c);

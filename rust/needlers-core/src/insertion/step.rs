@@ -57,7 +57,8 @@ impl Insertion {
 
         let t1 = Instant::now();
         self.needle.free_motion()?;
-        self.tissue.free_motion()?;
+        // The tissue's free motion is read only at the blocks' points (`build_compliance`).
+        self.tissue.free_motion_forward()?;
         timings.free_motion_s = t1.elapsed().as_secs_f64();
 
         let t2 = Instant::now();
@@ -183,9 +184,22 @@ impl Insertion {
         self.needle
             .predicted_configuration(&mut w.needle_positions, &mut w.needle_orientations);
         w.row_held_stretch.clear();
+        w.responses.update(
+            &mut self.tissue,
+            w.blocks.iter().map(|b| b.material),
+            &mut w.block_slots,
+        )?;
         let tets = self.tissue.mesh().tets();
-        let x_free = self.tissue.predicted_positions();
+        // Each point's free position: the state without increment plus its share of A^-1 b.
+        let x_held = self.tissue.predicted_positions();
         let x_now = self.tissue.positions();
+        let z = self.tissue.half_solved_free_motion()?;
+        let scale = self.tissue.increment_position_scale();
+        w.block_free_m.clear();
+        for (block, &slot) in w.blocks.iter().zip(&w.block_slots) {
+            let free = block.material.position(tets, x_held) + scale * w.responses.project(slot, z);
+            w.block_free_m.push(free);
+        }
         let relaxation = interface_relaxation(dt, self.tissue.rayleigh().stiffness);
         for (b, block) in w.blocks.iter().enumerate() {
             w.laws.push(block.law);
@@ -196,7 +210,7 @@ impl Insertion {
                 block.element,
                 block.s,
             )?;
-            let gap = free_point.position - block.material.position(tets, x_free);
+            let gap = free_point.position - w.block_free_m[b];
             // The interface's stretch at the start of the step: the separation of the needle
             // from the tissue point now (its relaxation term, see `interface_compliance`).
             let stretch = point.position - block.material.position(tets, x_now);
@@ -233,11 +247,6 @@ impl Insertion {
             }
         }
         // Tissue: row pair (r, c) of H_t A_t^-1 H_t^T is d_r^T G_pq d_c for their blocks' points.
-        w.responses.update(
-            &mut self.tissue,
-            w.blocks.iter().map(|b| b.material),
-            &mut w.block_slots,
-        )?;
         w.gt = DMatrix::zeros(m, m);
         for c in 0..m {
             let (slot_c, dir_c) = (w.block_slots[w.row_blocks[c]], w.row_dirs[c]);

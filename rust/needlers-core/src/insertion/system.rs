@@ -60,6 +60,8 @@ pub(crate) struct StepWork {
     /// The tissue's responses at the blocks' material points, and each block's slot in it.
     pub(crate) responses: PointResponses,
     pub(crate) block_slots: Vec<usize>,
+    /// Free (unconstrained) end-of-step position of each block's material point (m).
+    pub(crate) block_free_m: Vec<Vector3<f64>>,
     /// `G_t = H_t A_t^-1 H_t^T` (m/(N s) per unit impulse, before the `h^2`), rows x rows.
     pub(crate) gt: DMatrix<f64>,
     /// Impulse of each block on the tissue in the correction (N s).

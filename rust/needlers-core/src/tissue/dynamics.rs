@@ -20,7 +20,10 @@
 //!
 //! Phases: [`Tissue::assemble_step`] (or [`Tissue::assemble_quasi_static`]) → [`Tissue::free_motion`]
 //! → any number of [`Tissue::solve_with_factor`] / [`Tissue::apply_correction`] →
-//! [`Tissue::commit`]. [`Tissue::step`] runs them without corrections.
+//! [`Tissue::commit`]. [`Tissue::step`] runs them without corrections. A caller that reads the
+//! free motion only at a few points may split it instead ([`Tissue::free_motion_forward`], then
+//! [`Tissue::finish_half_solved`] with the correction's forward half): one backward solve per
+//! step instead of two.
 
 use std::time::Instant;
 
@@ -33,6 +36,8 @@ use crate::error::{NeedlersError, Result};
 enum Phase {
     Idle,
     Assembled,
+    /// The increment holds the forward half `L^-1 P b` ([`Tissue::free_motion_forward`]).
+    HalfSolved,
     Solved,
 }
 
@@ -211,8 +216,80 @@ impl Tissue {
         self.system
             .cholesky
             .solve_in_place(&mut self.step.increment)?;
-        self.update_prediction();
+        self.update_prediction(true);
         self.step.timings.solve_s = t0.elapsed().as_secs_f64();
+        self.step.phase = Phase::Solved;
+        Ok(())
+    }
+
+    /// Phase (b), forward half only: keeps `y = L^-1 P b` as the step's increment, in factor space
+    /// ([`Tissue::half_solved_free_motion`]); the predicted state is the one without increment
+    /// (`x + h v`, or `x` quasi-static, the fixed nodes moved) until [`Tissue::finish_half_solved`].
+    /// The free increment at a point with displacement map `E` is `E A^-1 b = (L^-1 P E^T)^T y`
+    /// (see [`Tissue::forward_gram_with_factor`]), a position change of
+    /// [`Tissue::increment_position_scale`] times that.
+    pub fn free_motion_forward(&mut self) -> Result<()> {
+        if self.step.phase == Phase::Idle {
+            return Err(NeedlersError::Solver(
+                "free_motion_forward called before assemble_step".into(),
+            ));
+        }
+        let t0 = Instant::now();
+        self.step.increment.copy_from_slice(&self.step.rhs);
+        self.system
+            .cholesky
+            .forward_columns_in_place(&mut self.step.increment, 1)?;
+        self.update_prediction(false);
+        self.step.timings.solve_s = t0.elapsed().as_secs_f64();
+        self.step.phase = Phase::HalfSolved;
+        Ok(())
+    }
+
+    /// `y = L^-1 P b` of [`Tissue::free_motion_forward`] (factor space).
+    pub fn half_solved_free_motion(&self) -> Result<&[f64]> {
+        if self.step.phase != Phase::HalfSolved {
+            return Err(NeedlersError::Solver(
+                "half_solved_free_motion needs free_motion_forward first".into(),
+            ));
+        }
+        Ok(&self.step.increment)
+    }
+
+    /// Position change (m) per unit of the step's increment: `h` (s) in a dynamic step, where the
+    /// increment is a velocity change, 1 in a quasi-static one.
+    pub fn increment_position_scale(&self) -> f64 {
+        match self.step.mode {
+            Mode::Dynamic { dt } => dt,
+            Mode::QuasiStatic => 1.0,
+        }
+    }
+
+    /// Ends a split phase (b) with a correction given by its forward half `y_correction` (factor
+    /// space, e.g. `L^-1 P H^T lambda`): the increment becomes
+    /// `P^T L^-T (L^-1 P b + y_correction)` and the predicted state follows; then
+    /// [`Tissue::commit`].
+    pub fn finish_half_solved(&mut self, y_correction: &[f64]) -> Result<()> {
+        if self.step.phase != Phase::HalfSolved {
+            return Err(NeedlersError::Solver(
+                "finish_half_solved needs free_motion_forward first".into(),
+            ));
+        }
+        if y_correction.len() != self.step.increment.len() {
+            return Err(NeedlersError::invalid(
+                "y_correction.len()",
+                y_correction.len(),
+                &format!("the reduced DOF count {}", self.step.increment.len()),
+            ));
+        }
+        let t0 = Instant::now();
+        for (d, c) in self.step.increment.iter_mut().zip(y_correction) {
+            *d += c;
+        }
+        self.system
+            .cholesky
+            .backward_in_place(&mut self.step.increment)?;
+        self.update_prediction(true);
+        self.step.timings.solve_s += t0.elapsed().as_secs_f64();
         self.step.phase = Phase::Solved;
         Ok(())
     }
@@ -309,7 +386,7 @@ impl Tissue {
         for (d, c) in self.step.increment.iter_mut().zip(correction) {
             *d += c;
         }
-        self.update_prediction();
+        self.update_prediction(true);
         Ok(())
     }
 
@@ -382,16 +459,21 @@ impl Tissue {
         &self.step.next_v
     }
 
-    fn update_prediction(&mut self) {
+    /// The end-of-step state from the increment (`with_increment == false`: as if it were zero).
+    fn update_prediction(&mut self, with_increment: bool) {
         let step = &mut self.step;
         step.next_x.copy_from_slice(&self.x);
         step.next_v.fill(Vector3::zeros());
         for (k, &n) in self.dofs.free_nodes().iter().enumerate() {
-            let d = Vector3::new(
-                step.increment[3 * k],
-                step.increment[3 * k + 1],
-                step.increment[3 * k + 2],
-            );
+            let d = if with_increment {
+                Vector3::new(
+                    step.increment[3 * k],
+                    step.increment[3 * k + 1],
+                    step.increment[3 * k + 2],
+                )
+            } else {
+                Vector3::zeros()
+            };
             match step.mode {
                 Mode::Dynamic { dt } => {
                     step.next_v[n] = self.v[n] + d;

@@ -151,3 +151,65 @@ fn sparse_forward_gram_matches_the_dense_forward_solve() {
         }
     }
 }
+
+#[test]
+fn split_free_motion_with_a_correction_equals_the_full_solves() {
+    for kind in [FactorKind::Supernodal, FactorKind::Simplicial] {
+        let mut rng = Rng(0x0fed_cba9_8765_4321);
+        let mut full = assembled(kind);
+        let mut split = assembled(kind);
+        let n = full.dof_count();
+        let b = sparse_columns(n, 1, &mut rng);
+        // Full: A dv = rhs, then dv += A^-1 b.
+        full.free_motion().unwrap();
+        let mut correction = vec![0.0; n];
+        full.solve_with_factor(&b, &mut correction).unwrap();
+        full.apply_correction(&correction).unwrap();
+        // Split: y = L^-1 P rhs, the correction's forward half L^-1 P b, one backward solve.
+        split.free_motion_forward().unwrap();
+        assert!(
+            split.apply_correction(&correction).is_err(),
+            "correction before the backward half"
+        );
+        let mut y_correction = b.clone();
+        split
+            .forward_columns_with_factor(&mut y_correction, 1)
+            .unwrap();
+        // The free motion at any point, from the forward halves alone: b^T A^-1 rhs = (L^-1 P b)^T y.
+        let dv_full: Vec<f64> = {
+            let mut only_free = assembled(kind);
+            only_free.free_motion().unwrap();
+            only_free.step_increment().to_vec()
+        };
+        let y = split.half_solved_free_motion().unwrap();
+        let projected: f64 = y_correction.iter().zip(y).map(|(a, c)| a * c).sum();
+        let direct: f64 = b.iter().zip(&dv_full).map(|(a, c)| a * c).sum();
+        assert!(
+            (projected - direct).abs() <= 1e-10 * direct.abs().max(1e-30),
+            "{kind:?}: b^T A^-1 rhs {projected:e} from the halves vs {direct:e}"
+        );
+        split.finish_half_solved(&y_correction).unwrap();
+        let scale = max_abs(full.step_increment().iter().copied());
+        let diff = max_abs(
+            full.step_increment()
+                .iter()
+                .zip(split.step_increment())
+                .map(|(a, c)| a - c),
+        );
+        assert!(
+            diff <= 1e-10 * scale,
+            "{kind:?}: increments differ by {diff:e} (scale {scale:e})"
+        );
+        let xd = full
+            .predicted_positions()
+            .iter()
+            .zip(split.predicted_positions())
+            .map(|(a, c)| (a - c).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            xd <= 1e-12,
+            "{kind:?}: predicted positions differ by {xd:e} m"
+        );
+        split.commit().unwrap();
+    }
+}
