@@ -70,10 +70,11 @@ fn target_at(end: &Vector3<f64>, sine_m: f64, s: f64) -> Vector3<f64> {
     end * (s / chord) + Vector3::x() * (sine_m * (std::f64::consts::PI * u / chord).sin())
 }
 
-fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
+/// Quartiles and maximum.
+fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64, f64) {
     v.sort_by(f64::total_cmp);
     let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    (at(0.25), at(0.5), at(0.75))
+    (at(0.25), at(0.5), at(0.75), at(1.0))
 }
 
 type Stage = (&'static str, fn(&StageTimings) -> f64);
@@ -140,8 +141,8 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
         100.0 * share
     );
     println!(
-        "{:<18} {:>10} {:>10} {:>10} {:>10}",
-        "stage", "median ms", "q25 ms", "q75 ms", "mean ms"
+        "{:<18} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "stage", "median ms", "q25 ms", "q75 ms", "max ms", "mean ms"
     );
     let _ = write!(
         json,
@@ -157,11 +158,11 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
     let total_mean = mean(&stages[STAGES.len() - 1].1);
     for (name, values) in stages {
         let m = mean(&values);
-        let (q25, q50, q75) = quartiles(values);
-        println!("{name:<18} {q50:>10.3} {q25:>10.3} {q75:>10.3} {m:>10.3}");
+        let (q25, q50, q75, max) = quartiles(values);
+        println!("{name:<18} {q50:>10.3} {q25:>10.3} {q75:>10.3} {max:>10.3} {m:>10.3}");
         let _ = write!(
             json,
-            "{}\"{name}\":{{\"median\":{q50:.4},\"q25\":{q25:.4},\"q75\":{q75:.4},\"mean\":{m:.4}}}",
+            "{}\"{name}\":{{\"median\":{q50:.4},\"q25\":{q25:.4},\"q75\":{q75:.4},\"max\":{max:.4},\"mean\":{m:.4}}}",
             if first { "" } else { "," }
         );
         first = false;

@@ -449,7 +449,9 @@ impl Tissue {
     }
 
     /// Positions (m, per node) at the end of the step in progress: the free motion after
-    /// [`Tissue::free_motion`], corrected after [`Tissue::apply_correction`].
+    /// [`Tissue::free_motion`], corrected after [`Tissue::apply_correction`]; after
+    /// [`Tissue::free_motion_forward`] the state without increment, until
+    /// [`Tissue::finish_half_solved`].
     pub fn predicted_positions(&self) -> &[Vector3<f64>] {
         &self.step.next_x
     }
