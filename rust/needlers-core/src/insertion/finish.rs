@@ -95,7 +95,8 @@ impl Insertion {
         Ok(self.report(dq_m, &report, &forces, punctured_now, timings))
     }
 
-    /// Needle `dv = dv_base + h X_n lambda`, tissue `dv = -h A_t^-1 H_t^T lambda`.
+    /// Needle `dv = dv_base + h X_n lambda`; the tissue's step completed with its correction
+    /// `-h A_t^-1 H_t^T lambda` (the backward half of its free motion and correction together).
     fn apply_corrections(&mut self, dt: f64, dv_base: &[f64]) -> Result<()> {
         let w = &mut self.work;
         let (nn, nt) = (self.needle.free_dofs(), self.tissue.dof_count());

@@ -119,7 +119,12 @@ impl PointResponses {
             slot.live &= slot.used;
         }
         self.reserve();
-        self.solve_fresh(tissue)
+        let solved = self.solve_fresh(tissue);
+        if solved.is_err() {
+            // The fresh slots hold nothing valid: start over at the next update.
+            self.generation = None;
+        }
+        solved
     }
 
     /// Grows the storage to the slot count (the Gram blocks keep their places).

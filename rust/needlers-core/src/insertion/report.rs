@@ -11,7 +11,8 @@ pub struct StageTimings {
     pub assembly_s: f64,
     /// Numeric factorisation of the tissue's system matrix.
     pub factorization_s: f64,
-    /// Unconstrained (free) motion solves.
+    /// Unconstrained (free) motion solves: the needle's, and the tissue's forward half (its
+    /// backward half is solved with the correction, in `correction_s`).
     pub free_motion_s: f64,
     /// Constraint rows and the compliance `W` (solves with the factorisations).
     pub compliance_s: f64,

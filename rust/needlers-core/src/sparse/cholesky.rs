@@ -1,6 +1,8 @@
 //! Sparse Cholesky `A = L L^T` with the symbolic analysis (AMD ordering, elimination tree,
 //! supernodes) done once and the numeric factor recomputed into a reused buffer.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
@@ -32,6 +34,9 @@ pub enum FactorKind {
     Supernodal,
 }
 
+/// Source of [`SparseCholesky::generation`] (starts at 1: 0 means never factorised).
+static NEXT_GENERATION: AtomicU64 = AtomicU64::new(1);
+
 /// A Cholesky factorisation of a symmetric positive-definite matrix with a fixed [`BlockPattern`].
 ///
 /// The AMD ordering and the symbolic factor are computed once in [`SparseCholesky::new`]; each
@@ -52,7 +57,8 @@ pub struct SparseCholesky {
     /// Buffers of the sparse forward solve and Gram product.
     gram_work: gram::GramWork,
     factorized: bool,
-    /// Numeric factorisations so far: identifies the current factor (see [`SparseCholesky::generation`]).
+    /// Identifies the current factor among every factorisation of the process (see
+    /// [`SparseCholesky::generation`]).
     generation: u64,
 }
 
@@ -165,8 +171,9 @@ impl SparseCholesky {
         )
     }
 
-    /// Count of numeric factorisations started so far: a solve's result stays valid while this
-    /// is unchanged and the last factorisation succeeded.
+    /// Identifies the current numeric factorisation: unique among all factorisations of the
+    /// process (0 before the first), so a solve's result stays valid while it is unchanged and the
+    /// last factorisation succeeded, whichever factor it came from.
     pub fn generation(&self) -> u64 {
         self.generation
     }
@@ -183,7 +190,7 @@ impl SparseCholesky {
             ));
         }
         self.factorized = false;
-        self.generation += 1;
+        self.generation = NEXT_GENERATION.fetch_add(1, Ordering::Relaxed);
         let a = SparseColMatRef::new(self.pattern.as_ref(), values);
         self.symbolic
             .factorize_numeric_llt(

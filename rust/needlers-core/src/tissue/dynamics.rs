@@ -373,7 +373,9 @@ impl Tissue {
     pub fn apply_correction(&mut self, correction: &[f64]) -> Result<()> {
         if self.step.phase != Phase::Solved {
             return Err(NeedlersError::Solver(
-                "apply_correction called before free_motion".into(),
+                "apply_correction needs a solved free motion: call free_motion, or \
+                 finish_half_solved after free_motion_forward"
+                    .into(),
             ));
         }
         if correction.len() != self.step.increment.len() {
@@ -396,7 +398,9 @@ impl Tissue {
     pub fn commit(&mut self) -> Result<()> {
         if self.step.phase != Phase::Solved {
             return Err(NeedlersError::Solver(
-                "commit called before free_motion".into(),
+                "commit needs a solved free motion: call free_motion, or finish_half_solved \
+                 after free_motion_forward"
+                    .into(),
             ));
         }
         let t0 = Instant::now();
@@ -443,7 +447,8 @@ impl Tissue {
     }
 
     /// The current increment (reduced DOFs): `dv` (m/s) dynamic or `dx` (m) quasi-static,
-    /// including corrections applied so far.
+    /// including corrections applied so far; between [`Tissue::free_motion_forward`] and
+    /// [`Tissue::finish_half_solved`], the forward half `L^-1 P b` (factor order).
     pub fn step_increment(&self) -> &[f64] {
         &self.step.increment
     }

@@ -23,8 +23,13 @@ struct Trace {
     last_points: usize,
 }
 
+/// Coupling points closer than the scene's 3 mm, so that more points are live at once than the
+/// responses' first allocation holds (16) and their storage grows during the run.
+const COUPLING_SPACING_M: f64 = 0.0015;
+
 fn run(keep: bool) -> Trace {
-    let config = SceneConfig::packaged("thin-needle").unwrap();
+    let mut config = SceneConfig::packaged("thin-needle").unwrap();
+    config.interaction.coupling_spacing_m = COUPLING_SPACING_M;
     let mut sim = ControlledInsertion::new(&config).unwrap();
     sim.insertion_mut().set_keep_point_responses(keep);
     let end = Vector3::new(0.021, 0.009, 0.11);

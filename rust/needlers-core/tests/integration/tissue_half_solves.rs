@@ -152,64 +152,111 @@ fn sparse_forward_gram_matches_the_dense_forward_solve() {
     }
 }
 
+/// The foam of [`assembled_with`] with random velocities and its fixed faces moved by up to
+/// 0.5 mm, assembled for one step: dynamic, or quasi-static.
+fn moving(kind: FactorKind, quasi_static: bool) -> Tissue {
+    let mut tissue = assembled(kind);
+    let mut rng = Rng(0x2468_ace0_1357_9bdf);
+    let n = tissue.positions().len();
+    let v: Vec<Vector3<f64>> = (0..n)
+        .map(|_| 0.01 * Vector3::new(rng.next(), rng.next(), rng.next()))
+        .collect();
+    tissue.set_velocities(&v).unwrap();
+    let ends: Vec<Vector3<f64>> = tissue
+        .positions()
+        .iter()
+        .map(|p| p + 5e-4 * Vector3::new(rng.next(), rng.next(), rng.next()))
+        .collect();
+    tissue.move_supports(&ends).unwrap();
+    let loads = vec![Vector3::zeros(); n];
+    if quasi_static {
+        tissue.assemble_quasi_static(&loads).unwrap();
+    } else {
+        tissue.assemble_step(0.01, &loads).unwrap();
+    }
+    tissue
+}
+
 #[test]
 fn split_free_motion_with_a_correction_equals_the_full_solves() {
     for kind in [FactorKind::Supernodal, FactorKind::Simplicial] {
-        let mut rng = Rng(0x0fed_cba9_8765_4321);
-        let mut full = assembled(kind);
-        let mut split = assembled(kind);
-        let n = full.dof_count();
-        let b = sparse_columns(n, 1, &mut rng);
-        // Full: A dv = rhs, then dv += A^-1 b.
-        full.free_motion().unwrap();
-        let mut correction = vec![0.0; n];
-        full.solve_with_factor(&b, &mut correction).unwrap();
-        full.apply_correction(&correction).unwrap();
-        // Split: y = L^-1 P rhs, the correction's forward half L^-1 P b, one backward solve.
-        split.free_motion_forward().unwrap();
-        assert!(
-            split.apply_correction(&correction).is_err(),
-            "correction before the backward half"
-        );
-        let mut y_correction = b.clone();
-        split
-            .forward_columns_with_factor(&mut y_correction, 1)
-            .unwrap();
-        // The free motion at any point, from the forward halves alone: b^T A^-1 rhs = (L^-1 P b)^T y.
-        let dv_full: Vec<f64> = {
-            let mut only_free = assembled(kind);
-            only_free.free_motion().unwrap();
-            only_free.step_increment().to_vec()
-        };
-        let y = split.half_solved_free_motion().unwrap();
-        let projected: f64 = y_correction.iter().zip(y).map(|(a, c)| a * c).sum();
-        let direct: f64 = b.iter().zip(&dv_full).map(|(a, c)| a * c).sum();
-        assert!(
-            (projected - direct).abs() <= 1e-10 * direct.abs().max(1e-30),
-            "{kind:?}: b^T A^-1 rhs {projected:e} from the halves vs {direct:e}"
-        );
-        split.finish_half_solved(&y_correction).unwrap();
-        let scale = max_abs(full.step_increment().iter().copied());
-        let diff = max_abs(
-            full.step_increment()
+        for quasi_static in [false, true] {
+            let case = format!("{kind:?}, quasi-static {quasi_static}");
+            let mut rng = Rng(0x0fed_cba9_8765_4321);
+            let mut full = moving(kind, quasi_static);
+            let mut split = moving(kind, quasi_static);
+            let n = full.dof_count();
+            let b = sparse_columns(n, 1, &mut rng);
+            // Full: A dv = rhs, its predicted state, then dv += A^-1 b.
+            full.free_motion().unwrap();
+            let free_positions = full.predicted_positions().to_vec();
+            let mut correction = vec![0.0; n];
+            full.solve_with_factor(&b, &mut correction).unwrap();
+            full.apply_correction(&correction).unwrap();
+            // Split: y = L^-1 P rhs; the correction's forward half L^-1 P b; one backward solve.
+            split.free_motion_forward().unwrap();
+            assert!(
+                split.apply_correction(&correction).is_err() && split.commit().is_err(),
+                "{case}: the step was used before its backward half"
+            );
+            // The free position of a few free nodes from the halves alone: the state without
+            // increment plus scale (L^-1 P e)^T y for each axis e of the node.
+            let scale = split.increment_position_scale();
+            let y = split.half_solved_free_motion().unwrap().to_vec();
+            let nodes = split.free_nodes().to_vec();
+            for &node in nodes.iter().step_by(nodes.len() / 7 + 1) {
+                let dof = split.dof_of_node(node).unwrap();
+                let mut e = vec![0.0; 3 * n];
+                for axis in 0..3 {
+                    e[axis * n + dof + axis] = 1.0;
+                }
+                split.forward_columns_with_factor(&mut e, 3).unwrap();
+                let shift = Vector3::from_fn(|axis, _| {
+                    e[axis * n..(axis + 1) * n]
+                        .iter()
+                        .zip(&y)
+                        .map(|(a, c)| a * c)
+                        .sum::<f64>()
+                });
+                let p = split.predicted_positions()[node] + scale * shift;
+                let d = (p - free_positions[node]).norm();
+                assert!(
+                    d <= 1e-12,
+                    "{case}: node {node}'s free position off by {d:e} m"
+                );
+            }
+            // The fixed nodes are already where the full solve puts them.
+            for node in (0..free_positions.len()).filter(|&k| split.is_fixed(k)) {
+                let d = (split.predicted_positions()[node] - free_positions[node]).norm();
+                assert!(d == 0.0, "{case}: fixed node {node} off by {d:e} m");
+            }
+            let mut y_correction = b.clone();
+            split
+                .forward_columns_with_factor(&mut y_correction, 1)
+                .unwrap();
+            split.finish_half_solved(&y_correction).unwrap();
+            let size = max_abs(full.step_increment().iter().copied());
+            let diff = max_abs(
+                full.step_increment()
+                    .iter()
+                    .zip(split.step_increment())
+                    .map(|(a, c)| a - c),
+            );
+            assert!(
+                diff <= 1e-10 * size,
+                "{case}: increments differ by {diff:e} (size {size:e})"
+            );
+            let xd = full
+                .predicted_positions()
                 .iter()
-                .zip(split.step_increment())
-                .map(|(a, c)| a - c),
-        );
-        assert!(
-            diff <= 1e-10 * scale,
-            "{kind:?}: increments differ by {diff:e} (scale {scale:e})"
-        );
-        let xd = full
-            .predicted_positions()
-            .iter()
-            .zip(split.predicted_positions())
-            .map(|(a, c)| (a - c).norm())
-            .fold(0.0, f64::max);
-        assert!(
-            xd <= 1e-12,
-            "{kind:?}: predicted positions differ by {xd:e} m"
-        );
-        split.commit().unwrap();
+                .zip(split.predicted_positions())
+                .map(|(a, c)| (a - c).norm())
+                .fold(0.0, f64::max);
+            assert!(
+                xd <= 1e-12,
+                "{case}: predicted positions differ by {xd:e} m"
+            );
+            split.commit().unwrap();
+        }
     }
 }
