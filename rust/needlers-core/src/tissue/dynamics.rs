@@ -29,7 +29,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::model::{check_finite_positions, check_node_vectors, compute_rotations, Tissue};
+use super::model::{check_finite_positions, check_node_vectors, compute_step_rotations, Tissue};
 use crate::error::{NeedlersError, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,11 +142,12 @@ impl Tissue {
         check_node_vectors("external_forces_n", f_ext, self.x.len())?;
         self.step.cancel();
         let t0 = Instant::now();
-        compute_rotations(
+        compute_step_rotations(
             &self.elements,
             &self.x,
             &mut self.rotations,
             &mut self.rotation_guess,
+            &mut self.rotation_before,
         )?;
         let t1 = Instant::now();
         let (r_m, r_k) = (self.rayleigh.mass, self.rayleigh.stiffness);

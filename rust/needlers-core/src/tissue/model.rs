@@ -36,6 +36,9 @@ pub struct Tissue {
     pub(super) rotations: Vec<Matrix3<f64>>,
     /// The same rotations as unit quaternions: warm starts of the next polar decomposition.
     pub(super) rotation_guess: Vec<nalgebra::UnitQuaternion<f64>>,
+    /// Each element's rotation when the step before the last was assembled: with the last, it
+    /// extrapolates the next step's warm start ([`compute_step_rotations`]).
+    pub(super) rotation_before: Vec<nalgebra::UnitQuaternion<f64>>,
     pub(super) force: Vec<Vector3<f64>>,
     pub(super) rhs: Vec<f64>,
     pub(super) step: StepState,
@@ -132,6 +135,7 @@ impl Tissue {
         Ok(Tissue {
             rotations: vec![Matrix3::identity(); elements.len()],
             rotation_guess: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
+            rotation_before: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
             force: vec![Vector3::zeros(); n],
             rhs: vec![0.0; dofs.dim()],
             step: StepState::new(n, dofs.dim()),
@@ -355,6 +359,26 @@ impl Tissue {
     pub fn inversion(&self) -> InversionStats {
         InversionStats::of(&self.elements, &self.x)
     }
+}
+
+/// [`compute_rotations`] for a time step: each element's warm start is its last rotation turned
+/// on by the turn it made between the two steps before (`q_last q_before^-1 q_last`), so the
+/// polar iteration starts a second-order distance from the answer and usually stops after one
+/// update instead of two. `before` is updated to the last rotations. Only the starting point
+/// changes: the iteration's fixed point and tolerance are those of [`compute_rotations`].
+pub(super) fn compute_step_rotations(
+    elements: &[TetElement],
+    x: &[Vector3<f64>],
+    out: &mut [Matrix3<f64>],
+    guesses: &mut [nalgebra::UnitQuaternion<f64>],
+    before: &mut [nalgebra::UnitQuaternion<f64>],
+) -> Result<()> {
+    for (g, b) in guesses.iter_mut().zip(before.iter_mut()) {
+        let last = *g;
+        *g = last * b.inverse() * last;
+        *b = last;
+    }
+    compute_rotations(elements, x, out, guesses)
 }
 
 /// Polar rotations of every element at positions `x`; [`NeedlersError::Diverged`] naming the first
