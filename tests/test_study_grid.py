@@ -25,12 +25,13 @@ trajectories = 4
 def test_the_shipped_studies_parse_into_their_cells() -> None:
     full = load_grid(DEFAULT_STUDY)
     assert full.sweeps["hidden"] == (5, 10, 25, 50, 100, 200, 400)
-    assert full.young_pa == (5e3, 10e3, 20e3, 40e3)
+    assert full.young_pa == (5e3, 10e3, 40e3)
     cells = expand(full)
     groups = [group for _, cell_groups in cells for group in cell_groups]
-    # The baseline is one cell shared by every sweep and the transfer matrix's 10 kPa diagonal.
-    assert groups.count("transfer") == 16 and groups.count("range") == 8
-    assert len(cells) == 1 + 6 + 2 + 4 + 4 + 2 + 15 + 8
+    # The baseline is one cell shared by every sweep and the transfer matrix's 10 kPa diagonal:
+    # 6 more hidden sizes, 2 activations, 2 noises, 4 data sizes, 1 DAgger count, 8 transfer, 6 range.
+    assert groups.count("transfer") == 9 and groups.count("range") == 6
+    assert len(cells) == 1 + 6 + 2 + 2 + 4 + 1 + 8 + 6
     assert len({cell.key for cell, _ in cells}) == len(cells)
     quick = load_grid(QUICK_STUDY)
     assert quick.settings.scene == "quick" and len(expand(quick)) == 13
