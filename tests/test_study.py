@@ -55,8 +55,21 @@ def test_a_tiny_study_runs_and_a_rerun_recomputes_nothing(
     out = tmp_path / "study"
     outcomes: list[CellOutcome] = []
     stages: list[str] = []
-    summary = run_study(grid, out, workers=1, on_cell=outcomes.append, on_stage=stages.append)
+    insertions: list[tuple[int, int, int]] = []
+    summary = run_study(
+        grid,
+        out,
+        workers=1,
+        on_cell=outcomes.append,
+        on_stage=stages.append,
+        on_insertion=lambda *call: insertions.append(call),
+    )
     assert (summary.cells, summary.computed, summary.kept, summary.datasets) == (3, 3, 0, 2)
+    # Each dataset's insertions, from none done to all of them, numbered as its stage message.
+    for dataset in (1, 2):
+        calls = [(done, total) for d, done, total in insertions if d == dataset]
+        assert calls[0][0] == 0 and calls[-1][0] == calls[-1][1] > 0
+        assert [done for done, _ in calls] == sorted(done for done, _ in calls)
     assert [o.computed for o in outcomes] == [True, True, True]
     assert [o.index for o in outcomes] == [1, 2, 3] and {o.total for o in outcomes} == {3}
     assert any(s.startswith("dataset 2/2: randomised") for s in stages)
@@ -118,6 +131,7 @@ def test_the_command_line_reports_each_cell_and_keeps_them_on_a_rerun(tmp_path: 
     assert first.exit_code == 0, first.output
     assert "[1/2] done:" in first.output and "[2/2] done:" in first.output
     assert "2 cells (2 computed, 0 kept) on 2 datasets" in first.output
+    assert first.output.count("6/6 insertions") == 2  # each dataset's bar, at its end
     again = runner.invoke(app, args)
     assert again.exit_code == 0, again.output
     assert "[1/2] kept:" in again.output and "[2/2] kept:" in again.output

@@ -56,6 +56,17 @@ def run_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
     return progress, on_run
 
 
+def insertion_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
+    """A bar over a dataset's insertions and the ``update(done, total)`` that drives it."""
+    progress = _bar(console, "generating", "insertions")
+    task = progress.add_task("generating", total=None)
+
+    def update(done: int, total: int) -> None:
+        progress.update(task, completed=done, total=total)
+
+    return progress, update
+
+
 def print_generation(console: Console, summary: GenerateSummary) -> None:
     """What a generation did: rows, trajectories simulated and kept, failures with their errors."""
     console.print(summary.describe(), highlight=False)

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.progress import Progress
 
 from needlers.cli._applies import refuse_unused
 from needlers.cli._backend import ADDRESS_HELP, BACKEND_HELP, WORKERS_HELP, BackendName, chosen_backend
 from needlers.cli._errors import exit_on_error
-from needlers.cli._progress import run_bar
+from needlers.cli._progress import insertion_bar, run_bar
 from needlers.study import DEFAULT_STUDY, QUICK_STUDY, CellOutcome, load_grid, run_study
 
 
@@ -60,13 +62,29 @@ def study(
     # The closed-loop runs of the cell being computed, under the lines of the finished ones; shown from the
     # first run (a study whose cells are all kept has none).
     progress, update_bar = run_bar(console)
+    # One bar per dataset over its insertions (minutes to hours on the default scene), ended when it is.
+    generating: dict[int, tuple[Progress, Callable[[int, int], None]]] = {}
+
+    def on_insertion(dataset: int, done: int, total: int) -> None:
+        if dataset not in generating:
+            generating[dataset] = insertion_bar(console)
+            generating[dataset][0].start()
+        bar, update = generating[dataset]
+        update(done, total)
+        if done >= total:
+            bar.stop()
+
+    def stop_bars() -> None:
+        progress.stop()
+        for bar, _ in generating.values():
+            bar.stop()
 
     def on_run(done: int, total: int) -> None:
         if not progress.live.is_started:
             progress.start()
         update_bar(done, total)
 
-    with exit_on_error(cleanup=progress.stop, aliases={"study_file": "STUDY_FILE"}):
+    with exit_on_error(cleanup=stop_bars, aliases={"study_file": "STUDY_FILE"}):
         chosen = chosen_backend(ctx, backend, address, workers)
         grid = load_grid(QUICK_STUDY if quick else (study_file or DEFAULT_STUDY))
         folder = out if out is not None else Path("studies") / ("quick" if quick else "default")
@@ -77,8 +95,9 @@ def study(
             on_stage=lambda message: console.print(message, highlight=False, markup=False),
             on_cell=lambda outcome: console.print(_cell_line(outcome), highlight=False, markup=False),
             on_run=on_run,
+            on_insertion=on_insertion,
         )
-    progress.stop()
+    stop_bars()
     console.print(
         f"{summary.cells} cells ({summary.computed} computed, {summary.kept} kept) on {summary.datasets} "
         f"datasets in {summary.wall_time_s:.1f} s; report in {summary.out / 'study.md'}",

@@ -34,7 +34,7 @@ from needlers.dataset.randomisation import scene_values, with_scene_parameters
 from needlers.elm import ELMRegressor
 from needlers.errors import DatasetError, SceneMismatchWarning
 from needlers.evaluate import SETS, EvaluationSummary, evaluate
-from needlers.generation import default_trajectories, generate
+from needlers.generation import ProgressCallback, default_trajectories, generate
 from needlers.recipes import Recipe, resolve_recipe
 from needlers.scenes import resolve_scene
 from needlers.study.cells import FORMAT, Cell, DatasetSpec, expand
@@ -112,9 +112,10 @@ class _Study:
         workers: int | Backend,
         on_stage: Callable[[str], None],
         on_run: Callable[[int, int], None] | None,
+        on_insertion: Callable[[int, int, int], None] | None = None,
     ) -> None:
         self.grid, self.out, self.workers = grid, out, workers
-        self.say, self.on_run = on_stage, on_run
+        self.say, self.on_run, self.on_insertion = on_stage, on_run, on_insertion
         trajectories = default_trajectories(resolve_scene(grid.scene_toml).scene_toml)
         self.held_out = held_out_ids(
             [t.trajectory_id for t in trajectories], grid.settings.held_out_fraction, grid.settings.seed
@@ -122,6 +123,17 @@ class _Study:
 
     def dataset_folder(self, spec: DatasetSpec) -> Path:
         return self.out / DATASETS_DIR / spec.key
+
+    def _insertion_progress(self, dataset: int) -> ProgressCallback | None:
+        """``generate``'s progress callback for dataset number ``dataset``, reporting to ``on_insertion``."""
+        report = self.on_insertion
+        if report is None:
+            return None
+
+        def on_progress(done: int, total: int, rows: int) -> None:
+            report(dataset, done, total)
+
+        return on_progress
 
     def generate(self, specs: Sequence[DatasetSpec]) -> int:
         """Generate (or complete) every dataset; returns the number of failed trajectories."""
@@ -135,6 +147,7 @@ class _Study:
                 scene_toml=spec.scene_toml,
                 workers=self.workers,
                 randomisation=spec.randomisation,
+                on_progress=self._insertion_progress(i),
             )
             failed += len(summary.failures)
             self.say(
@@ -314,11 +327,14 @@ def run_study(
     on_stage: Callable[[str], None] | None = None,
     on_cell: Callable[[CellOutcome], None] | None = None,
     on_run: Callable[[int, int], None] | None = None,
+    on_insertion: Callable[[int, int, int], None] | None = None,
 ) -> StudySummary:
     """Run (or resume) the study ``grid`` into ``out`` (layout in the module notes) and write its report.
 
     ``on_stage(message)`` reports datasets and training steps, ``on_cell(outcome)`` each cell as it
-    finishes or is found finished, ``on_run(done, total)`` a cell's closed-loop runs. ``workers``:
+    finishes or is found finished, ``on_run(done, total)`` a cell's closed-loop runs,
+    ``on_insertion(dataset, done, total)`` the insertions of dataset number ``dataset`` (from 1, as in
+    the ``on_stage`` message that announces it) before the first and after each one. ``workers``:
     processes on this machine, or a :class:`~needlers.backend.Backend` (Ray) for every simulation.
     """
     started = time.perf_counter()
@@ -326,7 +342,7 @@ def run_study(
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     say = on_stage if on_stage is not None else (lambda message: None)
-    study = _Study(grid, folder, workers, say, on_run)
+    study = _Study(grid, folder, workers, say, on_run, on_insertion)
     cells = expand(grid)
     specs: dict[str, DatasetSpec] = {}
     for cell, _ in cells:
