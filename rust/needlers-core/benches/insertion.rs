@@ -10,12 +10,13 @@
 //! `NEEDLERS_BENCH_SCENES=default` (or `default-curved`, `uniform-10mm`, `fine`, comma-separated)
 //! runs only those cases.
 //!
-//! Each case runs three times: with the default solver (the tissue's factorisation kept while
+//! Each case runs four times: with the default solver (the tissue's factorisation kept while
 //! element rotations stay within `simulation.tangent_max_rotation_rad`, and the tissue's responses
 //! at the constraint points kept with it), with the same factorisation but the point responses
-//! solved again every step (the solver before they were kept), and with the straightforward
-//! refactor-every-step solver (`tangent_max_rotation_rad = 0`), so the ratios are measured in the
-//! same run. Besides the medians the table gives each stage's mean, which is what a long job pays when
+//! solved again every step (the solver before they were kept), with the straightforward
+//! refactor-every-step solver (`tangent_max_rotation_rad = 0`), and with the default solver whose
+//! tissue element passes use two threads (an insertion running alone), so the ratios are measured
+//! in the same run. Besides the medians the table gives each stage's mean, which is what a long job pays when
 //! only some steps refactorise.
 
 use std::fmt::Write as _;
@@ -42,23 +43,34 @@ struct Solver {
     /// Tangent tolerance (rad; `None`: the scene's own).
     tangent_rad: Option<f64>,
     keep_point_responses: bool,
+    /// Threads of the tissue's element passes (`Insertion::set_threads`).
+    threads: usize,
 }
 
-const SOLVERS: [Solver; 3] = [
+const SOLVERS: [Solver; 4] = [
     Solver {
         label: "default solver",
         tangent_rad: None,
         keep_point_responses: true,
+        threads: 1,
     },
     Solver {
         label: "point responses every step",
         tangent_rad: None,
         keep_point_responses: false,
+        threads: 1,
     },
     Solver {
         label: "refactor every step",
         tangent_rad: Some(0.0),
         keep_point_responses: false,
+        threads: 1,
+    },
+    Solver {
+        label: "default solver, element passes on 2 threads",
+        tangent_rad: None,
+        keep_point_responses: true,
+        threads: 2,
     },
 ];
 
@@ -105,6 +117,7 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
     let mut sim = ControlledInsertion::new(&config)?;
     sim.insertion_mut()
         .set_keep_point_responses(solver.keep_point_responses);
+    sim.insertion_mut().set_threads(solver.threads)?;
     let dofs = sim.insertion().tissue().dof_count();
     let end = Vector3::new(0.0, 0.0, case.depth_m);
     let v = config.controller.insertion_speed_m_s * sim.insertion().dt_s();
@@ -221,13 +234,16 @@ fn main() -> Result<()> {
         }
         println!(
             "{}: mean step {:.3} ms against {:.3} ms solving the point responses every step \
-             ({:.2}x faster) and {:.3} ms refactorising every step ({:.2}x faster)",
+             ({:.2}x faster) and {:.3} ms refactorising every step ({:.2}x faster); {:.3} ms with the \
+             element passes on 2 threads ({:.2}x faster than on one)",
             case.name,
             means[0],
             means[1],
             means[1] / means[0],
             means[2],
-            means[2] / means[0]
+            means[2] / means[0],
+            means[3],
+            means[0] / means[3]
         );
     }
     json.push(']');

@@ -198,6 +198,13 @@ impl Insertion {
         self.work.responses.solve_every_step = !keep;
     }
 
+    /// Lets the tissue's per-step element passes use up to `threads` threads (default 1; see
+    /// [`Tissue::set_threads`]): for an insertion that runs alone on a multi-core host. Errors
+    /// outside 1..=64.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.tissue.set_threads(threads)
+    }
+
     /// The configuration the scene was built from.
     pub fn config(&self) -> &SceneConfig {
         &self.config

@@ -29,7 +29,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::model::{check_finite_positions, check_node_vectors, compute_step_rotations, Tissue};
+use super::model::{check_finite_positions, check_node_vectors, Tissue};
 use crate::error::{NeedlersError, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,7 +142,8 @@ impl Tissue {
         check_node_vectors("external_forces_n", f_ext, self.x.len())?;
         self.step.cancel();
         let t0 = Instant::now();
-        compute_step_rotations(
+        super::parallel::step_rotations(
+            self.threads,
             &self.elements,
             &self.x,
             &mut self.rotations,
@@ -172,9 +173,16 @@ impl Tissue {
         let t3 = Instant::now();
         // f(x_t) + (h + r_K) K v_t in one element pass.
         self.force.copy_from_slice(f_ext);
-        for (e, r) in self.elements.iter().zip(&self.rotations) {
-            e.add_force(r, &self.x, c_v, &self.v, &mut self.force);
-        }
+        super::parallel::add_forces(
+            self.threads,
+            &self.elements,
+            &self.rotations,
+            &self.x,
+            c_v,
+            &self.v,
+            &mut self.force,
+            &mut self.force_scratch,
+        );
         let dt = match mode {
             Mode::Dynamic { dt } => Some(dt),
             Mode::QuasiStatic => None,

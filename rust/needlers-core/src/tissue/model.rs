@@ -40,6 +40,9 @@ pub struct Tissue {
     /// extrapolates the next step's warm start ([`compute_step_rotations`]).
     pub(super) rotation_before: Vec<nalgebra::UnitQuaternion<f64>>,
     pub(super) force: Vec<Vector3<f64>>,
+    /// Threads the step's element passes may use ([`Tissue::set_threads`]), and their force buffers.
+    pub(super) threads: usize,
+    pub(super) force_scratch: Vec<Vec<Vector3<f64>>>,
     pub(super) rhs: Vec<f64>,
     pub(super) step: StepState,
     /// What the current factorisation was built with, and when to rebuild it.
@@ -137,6 +140,8 @@ impl Tissue {
             rotation_guess: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
             rotation_before: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
             force: vec![Vector3::zeros(); n],
+            threads: 1,
+            force_scratch: Vec::new(),
             rhs: vec![0.0; dofs.dim()],
             step: StepState::new(n, dofs.dim()),
             tangent: TangentState::default(),
@@ -357,7 +362,23 @@ impl Tissue {
 
     /// Inverted elements and the most compressed one at the current positions.
     pub fn inversion(&self) -> InversionStats {
-        InversionStats::of(&self.elements, &self.x)
+        super::parallel::inversion(self.threads, &self.elements, &self.x)
+    }
+
+    /// Lets the step's element passes (rotations, forces, inversion statistics) use up to
+    /// `threads` threads (default 1), for an insertion that runs alone on a multi-core host (on
+    /// busy cores it is slower: the passes wait for each other's threads). The rotations are the
+    /// same; the forces differ by round-off (their summation order). A mesh of fewer than 2 048
+    /// elements per thread uses fewer. The factorisation and solves stay on one thread. Errors
+    /// outside 1..=64.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.threads = super::parallel::check_threads(threads)?;
+        Ok(())
+    }
+
+    /// The threads the step's element passes may use ([`Tissue::set_threads`]).
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 }
 
@@ -367,6 +388,7 @@ impl Tissue {
 /// update instead of two. `before` is updated to the last rotations. Only the starting point
 /// changes: the iteration's fixed point and tolerance are those of [`compute_rotations`].
 pub(super) fn compute_step_rotations(
+    first: usize,
     elements: &[TetElement],
     x: &[Vector3<f64>],
     out: &mut [Matrix3<f64>],
@@ -378,12 +400,24 @@ pub(super) fn compute_step_rotations(
         *g = last * b.inverse() * last;
         *b = last;
     }
-    compute_rotations(elements, x, out, guesses)
+    compute_rotations_from(first, elements, x, out, guesses)
 }
 
 /// Polar rotations of every element at positions `x`; [`NeedlersError::Diverged`] naming the first
 /// element whose positions are not finite (or overflow the decomposition).
 pub(super) fn compute_rotations(
+    elements: &[TetElement],
+    x: &[Vector3<f64>],
+    out: &mut [Matrix3<f64>],
+    guesses: &mut [nalgebra::UnitQuaternion<f64>],
+) -> Result<()> {
+    compute_rotations_from(0, elements, x, out, guesses)
+}
+
+/// [`compute_rotations`] of a range of the mesh's elements whose first is element `first` (the
+/// index errors name).
+fn compute_rotations_from(
+    first: usize,
     elements: &[TetElement],
     x: &[Vector3<f64>],
     out: &mut [Matrix3<f64>],
@@ -397,7 +431,8 @@ pub(super) fn compute_rotations(
     {
         *r = e.rotation_near(x, g).ok_or_else(|| {
             NeedlersError::Diverged(format!(
-                "element {i} has no finite rotation: its node positions are not finite or overflow"
+                "element {} has no finite rotation: its node positions are not finite or overflow",
+                first + i
             ))
         })?;
     }

@@ -41,3 +41,4 @@ mod tissue_inversion;
 mod tissue_polar;
 mod tissue_solve;
 mod tissue_supports;
+mod tissue_threads;
