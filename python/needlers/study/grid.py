@@ -57,8 +57,8 @@ class Settings:
     scene: str = "default"
     seed: int = 0
     held_out_fraction: float = 0.1
-    closed_loop_straight: tuple[int, int] = (3, 2)
-    closed_loop_curves: int = 4
+    closed_loop_straight: tuple[int, int] = (2, 2)
+    closed_loop_curves: int = 2
     dagger_trajectories: int = 30
     dagger_curves: int = 30
 
