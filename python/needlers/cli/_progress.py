@@ -45,26 +45,25 @@ def generation_bar(console: Console) -> tuple[Progress, ProgressCallback]:
     return progress, on_progress
 
 
-def run_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
-    """A bar over evaluation runs and the ``on_run(done, total)`` that drives it."""
-    progress = _bar(console, "evaluating", "runs")
-    task = progress.add_task("evaluating", total=None)
-
-    def on_run(done: int, total: int) -> None:
-        progress.update(task, completed=done, total=total)
-
-    return progress, on_run
-
-
-def insertion_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
-    """A bar over a dataset's insertions and the ``update(done, total)`` that drives it."""
-    progress = _bar(console, "generating", "insertions")
-    task = progress.add_task("generating", total=None)
+def _count_bar(console: Console, description: str, unit: str) -> tuple[Progress, Callable[[int, int], None]]:
+    """A bar counting ``unit`` done of a total and the ``update(done, total)`` that drives it."""
+    progress = _bar(console, description, unit)
+    task = progress.add_task(description, total=None)
 
     def update(done: int, total: int) -> None:
         progress.update(task, completed=done, total=total)
 
     return progress, update
+
+
+def run_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
+    """A bar over evaluation runs and the ``on_run(done, total)`` that drives it."""
+    return _count_bar(console, "evaluating", "runs")
+
+
+def insertion_bar(console: Console) -> tuple[Progress, Callable[[int, int], None]]:
+    """A bar over a dataset's insertions and the ``update(done, total)`` that drives it."""
+    return _count_bar(console, "generating", "insertions")
 
 
 def print_generation(console: Console, summary: GenerateSummary) -> None:
