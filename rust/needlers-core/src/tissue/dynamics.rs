@@ -144,7 +144,7 @@ impl Tissue {
         let t0 = Instant::now();
         super::parallel::step_rotations(
             self.threads,
-            &self.elements,
+            &self.lanes,
             &self.x,
             &mut self.rotations,
             &mut self.rotation_guess,
@@ -175,7 +175,7 @@ impl Tissue {
         self.force.copy_from_slice(f_ext);
         super::parallel::add_forces(
             self.threads,
-            &self.elements,
+            &self.lanes,
             &self.rotations,
             &self.x,
             c_v,

@@ -9,6 +9,7 @@
 mod dynamics;
 mod element;
 mod inversion;
+mod lanes;
 mod material;
 mod model;
 mod parallel;

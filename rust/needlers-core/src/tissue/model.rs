@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::dynamics::StepState;
 use super::element::TetElement;
 use super::inversion::InversionStats;
+use super::lanes::ElementLanes;
 use super::material::{Material, Rayleigh};
 use super::system::{DofMap, ReducedSystem};
 use super::tangent::{TangentRefresh, TangentState};
@@ -23,6 +24,8 @@ pub struct Tissue {
     pub(super) material: Material,
     pub(super) rayleigh: Rayleigh,
     pub(super) elements: Vec<TetElement>,
+    /// The elements' rest data packed for the step's element passes, several at a time.
+    pub(super) lanes: ElementLanes,
     pub(super) masses: Vec<f64>,
     pub(super) fixed: Vec<bool>,
     pub(super) dofs: DofMap,
@@ -37,7 +40,7 @@ pub struct Tissue {
     /// The same rotations as unit quaternions: warm starts of the next polar decomposition.
     pub(super) rotation_guess: Vec<nalgebra::UnitQuaternion<f64>>,
     /// Each element's rotation when the step before the last was assembled: with the last, it
-    /// extrapolates the next step's warm start ([`compute_step_rotations`]).
+    /// extrapolates the next step's warm start ([`ElementLanes::step_rotations`]).
     pub(super) rotation_before: Vec<nalgebra::UnitQuaternion<f64>>,
     pub(super) force: Vec<Vector3<f64>>,
     /// Threads the step's element passes may use ([`Tissue::set_threads`]), and their force buffers.
@@ -133,6 +136,7 @@ impl Tissue {
             elements.push(element);
         }
         let dofs = DofMap::new(&is_fixed);
+        let lanes = ElementLanes::new(&elements)?;
         let system = ReducedSystem::new(&elements, &dofs, kind, ordering)?;
         let x = mesh.nodes().to_vec();
         Ok(Tissue {
@@ -152,6 +156,7 @@ impl Tissue {
             material,
             rayleigh,
             elements,
+            lanes,
             masses,
             fixed: is_fixed,
             dofs,
@@ -362,7 +367,7 @@ impl Tissue {
 
     /// Inverted elements and the most compressed one at the current positions.
     pub fn inversion(&self) -> InversionStats {
-        super::parallel::inversion(self.threads, &self.elements, &self.x)
+        super::parallel::inversion(self.threads, &self.lanes, &self.x)
     }
 
     /// Lets the step's element passes (rotations, forces, inversion statistics) use up to
@@ -386,7 +391,9 @@ impl Tissue {
 /// on by the turn it made between the two steps before (`q_last q_before^-1 q_last`), so the
 /// polar iteration starts a second-order distance from the answer and usually stops after one
 /// update instead of two. `before` is updated to the last rotations. Only the starting point
-/// changes: the iteration's fixed point and tolerance are those of [`compute_rotations`].
+/// changes: the iteration's fixed point and tolerance are those of [`compute_rotations`]. The
+/// scalar reference of the step's pass, [`ElementLanes::step_rotations`].
+#[cfg(test)]
 pub(super) fn compute_step_rotations(
     first: usize,
     elements: &[TetElement],

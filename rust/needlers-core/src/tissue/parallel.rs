@@ -8,9 +8,8 @@
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
-use super::element::TetElement;
 use super::inversion::InversionStats;
-use super::model::compute_step_rotations;
+use super::lanes::{ElementLanes, LANES};
 use crate::error::{NeedlersError, Result};
 
 /// Most threads an insertion's element passes may use.
@@ -37,30 +36,32 @@ pub(super) fn check_threads(threads: usize) -> Result<usize> {
     }
 }
 
-/// [`compute_step_rotations`] over `threads` ranges of elements.
+/// Elements per thread of a pass over `elements` on `threads`: whole blocks of the lane passes.
+fn chunk_len(elements: usize, threads: usize) -> usize {
+    elements.div_ceil(threads).next_multiple_of(LANES)
+}
+
+/// The step's rotations ([`ElementLanes::step_rotations`]) over `threads` ranges of elements.
 pub(super) fn step_rotations(
     threads: usize,
-    elements: &[TetElement],
+    lanes: &ElementLanes,
     x: &[Vector3<f64>],
     out: &mut [Matrix3<f64>],
     guesses: &mut [UnitQuaternion<f64>],
     before: &mut [UnitQuaternion<f64>],
 ) -> Result<()> {
-    let threads = pass_threads(threads, elements.len());
+    let threads = pass_threads(threads, lanes.len());
     if threads == 1 {
-        return compute_step_rotations(0, elements, x, out, guesses, before);
+        return lanes.step_rotations(0, x, out, guesses, before);
     }
-    let chunk = elements.len().div_ceil(threads);
+    let chunk = chunk_len(lanes.len(), threads);
     std::thread::scope(|s| {
-        let handles: Vec<_> = elements
-            .chunks(chunk)
-            .zip(out.chunks_mut(chunk))
+        let handles: Vec<_> = out
+            .chunks_mut(chunk)
             .zip(guesses.chunks_mut(chunk))
             .zip(before.chunks_mut(chunk))
             .enumerate()
-            .map(|(k, (((e, o), g), b))| {
-                s.spawn(move || compute_step_rotations(k * chunk, e, x, o, g, b))
-            })
+            .map(|(k, ((o, g), b))| s.spawn(move || lanes.step_rotations(k * chunk, x, o, g, b)))
             .collect();
         // In range order: the first error is the lowest element's, as in one pass.
         handles
@@ -69,12 +70,13 @@ pub(super) fn step_rotations(
     })
 }
 
-/// Adds every element's [`TetElement::add_force`] (with `c`, `v`) to `out`, over `threads` ranges
-/// of elements; `scratch` holds one node buffer per extra thread (resized here).
+/// Adds every element's co-rotational force (with `c`, `v`; [`ElementLanes::add_forces`]) to
+/// `out`, over `threads` ranges of elements; `scratch` holds one node buffer per thread (resized
+/// here).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn add_forces(
     threads: usize,
-    elements: &[TetElement],
+    lanes: &ElementLanes,
     rotations: &[Matrix3<f64>],
     x: &[Vector3<f64>],
     c: f64,
@@ -82,30 +84,20 @@ pub(super) fn add_forces(
     out: &mut [Vector3<f64>],
     scratch: &mut Vec<Vec<Vector3<f64>>>,
 ) {
-    let threads = pass_threads(threads, elements.len());
+    let threads = pass_threads(threads, lanes.len());
     if threads == 1 {
-        for (e, r) in elements.iter().zip(rotations) {
-            e.add_force(r, x, c, v, out);
-        }
+        lanes.add_forces(0, rotations, x, c, v, out);
         return;
     }
-    let chunk = elements.len().div_ceil(threads);
+    let chunk = chunk_len(lanes.len(), threads);
     scratch.resize_with(threads, Vec::new);
     for buffer in scratch.iter_mut() {
         buffer.clear();
         buffer.resize(out.len(), Vector3::zeros());
     }
     std::thread::scope(|s| {
-        for ((e, r), buffer) in elements
-            .chunks(chunk)
-            .zip(rotations.chunks(chunk))
-            .zip(scratch.iter_mut())
-        {
-            s.spawn(move || {
-                for (e, r) in e.iter().zip(r) {
-                    e.add_force(r, x, c, v, buffer);
-                }
-            });
+        for (k, (r, buffer)) in rotations.chunks(chunk).zip(scratch.iter_mut()).enumerate() {
+            s.spawn(move || lanes.add_forces(k * chunk, r, x, c, v, buffer));
         }
     });
     for buffer in scratch.iter() {
@@ -115,22 +107,23 @@ pub(super) fn add_forces(
     }
 }
 
-/// [`InversionStats::of`] over `threads` ranges of elements (the same statistics exactly: ties of
-/// the smallest ratio go to the lowest element, as in one pass).
+/// [`InversionStats::of`] over `threads` ranges of elements ([`ElementLanes::inversion`]; the same
+/// counts, ties of the smallest ratio to the lowest element, as in one pass).
 pub(super) fn inversion(
     threads: usize,
-    elements: &[TetElement],
+    lanes: &ElementLanes,
     x: &[Vector3<f64>],
 ) -> InversionStats {
-    let threads = pass_threads(threads, elements.len());
+    let len = lanes.len();
+    let threads = pass_threads(threads, len);
     if threads == 1 {
-        return InversionStats::of(elements, x);
+        return lanes.inversion(0, len, x);
     }
-    let chunk = elements.len().div_ceil(threads);
+    let chunk = chunk_len(len, threads);
     let parts: Vec<InversionStats> = std::thread::scope(|s| {
-        let handles: Vec<_> = elements
-            .chunks(chunk)
-            .map(|e| s.spawn(move || InversionStats::of(e, x)))
+        let handles: Vec<_> = (0..len)
+            .step_by(chunk)
+            .map(|first| s.spawn(move || lanes.inversion(first, chunk.min(len - first), x)))
             .collect();
         handles
             .into_iter()
