@@ -10,13 +10,15 @@
 //! `NEEDLERS_BENCH_SCENES=default` (or `default-curved`, `uniform-10mm`, `fine`, comma-separated)
 //! runs only those cases.
 //!
-//! Each case runs four times: with the default solver (the tissue's factorisation kept while
+//! Each case runs five times: with the default solver (the tissue's factorisation kept while
 //! element rotations stay within `simulation.tangent_max_rotation_rad`, and the tissue's responses
-//! at the constraint points kept with it), with the same factorisation but the point responses
-//! solved again every step (the solver before they were kept), with the straightforward
-//! refactor-every-step solver (`tangent_max_rotation_rad = 0`), and with the default solver whose
-//! tissue element passes use two threads (an insertion running alone), so the ratios are measured
-//! in the same run. Besides the medians the table gives each stage's mean, which is what a long job pays when
+//! at the constraint points kept with it; key `default`), with the same factorisation but the point
+//! responses solved again every step (the solver before they were kept; `responses-every-step`),
+//! with the straightforward refactor-every-step solver (`tangent_max_rotation_rad = 0`;
+//! `refactor-every-step`), with the default solver whose tissue element passes use two threads (an
+//! insertion running alone; `threads-2`), and with the factorisation kept to 0.1 rad instead of
+//! the scene's tolerance (`tangent-0.1`), so the ratios are measured in the same run;
+//! `NEEDLERS_BENCH_SOLVERS` (keys, comma-separated) runs only those. Besides the medians the table gives each stage's mean, which is what a long job pays when
 //! only some steps refactorise.
 
 use std::fmt::Write as _;
@@ -40,6 +42,8 @@ struct Case {
 #[derive(Clone, Copy)]
 struct Solver {
     label: &'static str,
+    /// Its name in `NEEDLERS_BENCH_SOLVERS`.
+    key: &'static str,
     /// Tangent tolerance (rad; `None`: the scene's own).
     tangent_rad: Option<f64>,
     keep_point_responses: bool,
@@ -47,30 +51,41 @@ struct Solver {
     threads: usize,
 }
 
-const SOLVERS: [Solver; 4] = [
+const SOLVERS: [Solver; 5] = [
     Solver {
         label: "default solver",
+        key: "default",
         tangent_rad: None,
         keep_point_responses: true,
         threads: 1,
     },
     Solver {
         label: "point responses every step",
+        key: "responses-every-step",
         tangent_rad: None,
         keep_point_responses: false,
         threads: 1,
     },
     Solver {
         label: "refactor every step",
+        key: "refactor-every-step",
         tangent_rad: Some(0.0),
         keep_point_responses: false,
         threads: 1,
     },
     Solver {
         label: "default solver, element passes on 2 threads",
+        key: "threads-2",
         tangent_rad: None,
         keep_point_responses: true,
         threads: 2,
+    },
+    Solver {
+        label: "tangent kept to 0.1 rad",
+        key: "tangent-0.1",
+        tangent_rad: Some(0.1),
+        keep_point_responses: true,
+        threads: 1,
     },
 ];
 
@@ -223,28 +238,36 @@ fn main() -> Result<()> {
             only.as_deref()
                 .is_none_or(|s| s.split(',').any(|k| k.trim() == *key))
         });
+    let only_solvers = std::env::var("NEEDLERS_BENCH_SOLVERS").ok();
+    let solvers: Vec<Solver> = SOLVERS
+        .iter()
+        .copied()
+        .filter(|solver| {
+            only_solvers
+                .as_deref()
+                .is_none_or(|s| s.split(',').any(|k| k.trim() == solver.key))
+        })
+        .collect();
     let mut json = String::from("[");
     for (i, (case, _)) in selected.enumerate() {
         let mut means = Vec::new();
-        for (j, &solver) in SOLVERS.iter().enumerate() {
+        for (j, &solver) in solvers.iter().enumerate() {
             if i + j > 0 {
                 json.push(',');
             }
             means.push(run(case, solver, &mut json)?);
         }
-        println!(
-            "{}: mean step {:.3} ms against {:.3} ms solving the point responses every step \
-             ({:.2}x faster) and {:.3} ms refactorising every step ({:.2}x faster); {:.3} ms with the \
-             element passes on 2 threads ({:.2}x faster than on one)",
-            case.name,
-            means[0],
-            means[1],
-            means[1] / means[0],
-            means[2],
-            means[2] / means[0],
-            means[3],
-            means[0] / means[3]
-        );
+        let mut summary = format!("{}: mean step", case.name);
+        for (solver, mean) in solvers.iter().zip(&means) {
+            write!(
+                summary,
+                "; {} {mean:.3} ms ({:.2}x the first's time)",
+                solver.label,
+                mean / means[0]
+            )
+            .expect("writing to a String");
+        }
+        println!("{summary}");
     }
     json.push(']');
     if let Ok(path) = std::env::var("NEEDLERS_BENCH_JSON") {
