@@ -17,6 +17,13 @@
 //! `E_p A^-1 b = Y_p^T L^-1 P b`, and `A^-1 H^T lambda = P^T L^-T sum_p Y_p f_p` with the point's
 //! force `f_p = sum_r d_r lambda_r`, so the step needs one forward and one backward solve
 //! (`Tissue::free_motion_forward`).
+//!
+//! A point that moves through the material, the tip's, is new at every step. Its displacement map
+//! is its weights on its tetrahedron's nodes, `E_p = sum_i w_i E_i` (`E_i` node `i`'s three unit
+//! rows), so `Y_p = sum_i w_i Y_i` and `G_pq = sum_i w_i G_iq`: the responses of the tetrahedron's
+//! free nodes, solved once while the tip stays in it, give the tip's at every step without a solve
+//! (and those of a new coupling point made where the tip is). Equal up to round-off to solving the
+//! point itself.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -24,14 +31,26 @@ use super::material::MaterialPoint;
 use crate::error::Result;
 use crate::tissue::Tissue;
 
-/// A stored point.
+/// What a slot holds the response of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Key {
+    /// A material point (`E_p`: its weights on its tetrahedron's free nodes).
+    Point(MaterialPoint),
+    /// A free node's unit displacement rows, reduced DOFs `dof..dof + 3`: what a moving point's
+    /// responses are combined from.
+    Node { dof: usize },
+}
+
+/// A stored response.
 #[derive(Debug, Clone, Copy)]
 struct Slot {
-    material: MaterialPoint,
-    /// Holds the response of `material` for the current factorisation.
+    key: Key,
+    /// Holds the response of `key` for the current factorisation.
     live: bool,
     /// Asked for in the current update.
     used: bool,
+    /// Allocated in the current update, to be combined from its nodes' responses (not valid yet).
+    pending: bool,
 }
 
 /// `Y_p` and `G_pq` of the points of the last steps, for one tissue's current factorisation.
@@ -51,6 +70,10 @@ pub(crate) struct PointResponses {
     capacity: usize,
     /// Slots solved in the current update.
     fresh: Vec<usize>,
+    /// Point slots of the current update combined from their nodes' slots.
+    combined: Vec<usize>,
+    /// Scratch: the rows a combined slot reaches.
+    reach: Vec<bool>,
     /// The fresh points' `E_p^T` in CSC form, their `Y` and Gram matrix.
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -64,12 +87,14 @@ pub(crate) struct PointResponses {
 
 impl PointResponses {
     /// Makes the responses of `materials` available, solving for those not stored with the
-    /// tissue's current factorisation, and writes each one's slot into `slot_of`. Points not asked
-    /// for are dropped (their slots are reused by later updates).
+    /// tissue's current factorisation, and writes each one's slot into `slot_of`. A point marked
+    /// `moving` (new at every step: the tip's), or one whose tetrahedron's free nodes are all
+    /// stored, is combined from its nodes' responses (solving the missing nodes); the others are
+    /// solved directly. Points and nodes not asked for are dropped (their slots are reused).
     pub(crate) fn update(
         &mut self,
         tissue: &mut Tissue,
-        materials: impl Iterator<Item = MaterialPoint>,
+        materials: impl Iterator<Item = (MaterialPoint, bool)>,
         slot_of: &mut Vec<usize>,
     ) -> Result<()> {
         let generation = tissue.factor_generation();
@@ -84,31 +109,35 @@ impl PointResponses {
         }
         slot_of.clear();
         self.fresh.clear();
-        for material in materials {
-            let found = self
-                .slots
-                .iter()
-                .position(|s| s.live && s.material == material);
-            let s = match found {
+        self.combined.clear();
+        for (material, moving) in materials {
+            let s = match self.find(Key::Point(material)) {
                 Some(s) => s,
                 None => {
-                    let s = match self.slots.iter().position(|s| !s.live) {
-                        Some(s) => s,
-                        None => {
-                            self.slots.push(Slot {
-                                material,
-                                live: false,
-                                used: false,
-                            });
-                            self.slots.len() - 1
+                    let s = self.allocate(Key::Point(material));
+                    let tet = tissue.mesh().tets()[material.tet];
+                    let node_dofs = tet.map(|n| tissue.dof_of_node(n));
+                    let nodes_stored = node_dofs
+                        .iter()
+                        .flatten()
+                        .all(|&dof| self.find(Key::Node { dof }).is_some());
+                    if !self.solve_every_step && (moving || nodes_stored) {
+                        for &dof in node_dofs.iter().flatten() {
+                            let t = match self.find(Key::Node { dof }) {
+                                Some(t) => t,
+                                None => {
+                                    let t = self.allocate(Key::Node { dof });
+                                    self.fresh.push(t);
+                                    t
+                                }
+                            };
+                            self.slots[t].used = true;
                         }
-                    };
-                    self.slots[s] = Slot {
-                        material,
-                        live: true,
-                        used: false,
-                    };
-                    self.fresh.push(s);
+                        self.slots[s].pending = true;
+                        self.combined.push(s);
+                    } else {
+                        self.fresh.push(s);
+                    }
                     s
                 }
             };
@@ -119,12 +148,41 @@ impl PointResponses {
             slot.live &= slot.used;
         }
         self.reserve();
-        let solved = self.solve_fresh(tissue);
+        let solved = self.solve_fresh(tissue).map(|()| {
+            for k in 0..self.combined.len() {
+                self.combine(tissue, self.combined[k]);
+            }
+        });
         if solved.is_err() {
             // The fresh slots hold nothing valid: start over at the next update.
             self.generation = None;
         }
         solved
+    }
+
+    /// The live slot holding `key`.
+    fn find(&self, key: Key) -> Option<usize> {
+        self.slots.iter().position(|s| s.live && s.key == key)
+    }
+
+    /// A slot for `key` (live, not yet used): a dropped one, or a new one.
+    fn allocate(&mut self, key: Key) -> usize {
+        let slot = Slot {
+            key,
+            live: true,
+            used: false,
+            pending: false,
+        };
+        match self.slots.iter().position(|s| !s.live) {
+            Some(s) => {
+                self.slots[s] = slot;
+                s
+            }
+            None => {
+                self.slots.push(slot);
+                self.slots.len() - 1
+            }
+        }
     }
 
     /// Grows the storage to the slot count (the Gram blocks keep their places).
@@ -163,12 +221,19 @@ impl PointResponses {
         self.col_ptr.push(0);
         let tets = tissue.mesh().tets();
         for &s in &self.fresh {
-            let material = self.slots[s].material;
             for axis in 0..3 {
-                for (node, &weight) in tets[material.tet].iter().zip(&material.weights) {
-                    if let Some(d) = tissue.dof_of_node(*node) {
-                        self.row_idx.push(d + axis);
-                        self.values.push(weight);
+                match self.slots[s].key {
+                    Key::Point(material) => {
+                        for (node, &weight) in tets[material.tet].iter().zip(&material.weights) {
+                            if let Some(d) = tissue.dof_of_node(*node) {
+                                self.row_idx.push(d + axis);
+                                self.values.push(weight);
+                            }
+                        }
+                    }
+                    Key::Node { dof } => {
+                        self.row_idx.push(dof + axis);
+                        self.values.push(1.0);
                     }
                 }
                 self.col_ptr.push(self.row_idx.len());
@@ -204,7 +269,7 @@ impl PointResponses {
             let ys = &self.y[3 * s * n..3 * (s + 1) * n];
             let support = &self.supports[s];
             for t in 0..self.slots.len() {
-                if !self.slots[t].live || self.fresh.contains(&t) {
+                if !self.slots[t].live || self.slots[t].pending || self.fresh.contains(&t) {
                     continue;
                 }
                 let yt = &self.y[3 * t * n..3 * (t + 1) * n];
@@ -217,6 +282,67 @@ impl PointResponses {
             }
         }
         Ok(())
+    }
+
+    /// The responses of the pending point slot `s` from its tetrahedron's node slots (all live
+    /// and solved): `Y_s = sum_i w_i Y_i`, `G_st = sum_i w_i G_it` against every valid slot `t`.
+    fn combine(&mut self, tissue: &Tissue, s: usize) {
+        let Key::Point(material) = self.slots[s].key else {
+            unreachable!("only point slots are combined");
+        };
+        let tet = tissue.mesh().tets()[material.tet];
+        let mut parts = [(0, 0.0); 4];
+        let mut count = 0;
+        for (node, &weight) in tet.iter().zip(&material.weights) {
+            if let Some(dof) = tissue.dof_of_node(*node) {
+                let t = self
+                    .find(Key::Node { dof })
+                    .expect("a combined point's nodes are stored");
+                parts[count] = (t, weight);
+                count += 1;
+            }
+        }
+        let parts = &parts[..count];
+        let n = self.dim;
+        self.reach.clear();
+        self.reach.resize(n, false);
+        let (head, tail) = self.y.split_at_mut(3 * s * n);
+        let (ys, tail) = tail.split_at_mut(3 * n);
+        ys.fill(0.0);
+        for &(t, w) in parts {
+            // A node slot is never the point's own: `t < s` lies in `head`, `t > s` in `tail`.
+            let yt = if t < s {
+                &head[3 * t * n..3 * (t + 1) * n]
+            } else {
+                &tail[3 * (t - s - 1) * n..3 * (t - s) * n]
+            };
+            for &r in &self.supports[t] {
+                self.reach[r] = true;
+                for axis in 0..3 {
+                    ys[axis * n + r] += w * yt[axis * n + r];
+                }
+            }
+        }
+        let support = &mut self.supports[s];
+        support.clear();
+        support.extend((0..n).filter(|&r| self.reach[r]));
+        let capacity = self.capacity;
+        for t in 0..self.slots.len() {
+            if t == s || !self.slots[t].live || self.slots[t].pending {
+                continue;
+            }
+            let block: Matrix3<f64> = parts
+                .iter()
+                .map(|&(i, w)| self.gram[i * capacity + t] * w)
+                .sum();
+            self.gram[s * capacity + t] = block;
+            self.gram[t * capacity + s] = block.transpose();
+        }
+        self.gram[s * capacity + s] = parts
+            .iter()
+            .map(|&(i, w)| self.gram[i * capacity + s] * w)
+            .sum();
+        self.slots[s].pending = false;
     }
 
     /// `G_st = E_s A^-1 E_t^T` of two slots of the last update (m/(N s) per unit impulse).

@@ -186,7 +186,11 @@ impl Insertion {
         w.row_held_stretch.clear();
         w.responses.update(
             &mut self.tissue,
-            w.blocks.iter().map(|b| b.material),
+            // The tip's point is new at every step.
+            w.blocks.iter().map(|b| {
+                let moving = matches!(b.kind, BlockKind::TipContact | BlockKind::TipCutting);
+                (b.material, moving)
+            }),
             &mut w.block_slots,
         )?;
         let tets = self.tissue.mesh().tets();
