@@ -17,6 +17,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
 mod gram;
+mod single;
 
 use super::pattern::BlockPattern;
 use crate::error::{NeedlersError, Result};
@@ -56,6 +57,8 @@ pub struct SparseCholesky {
     pre: Option<(Vec<usize>, Vec<usize>)>,
     /// Buffers of the sparse forward solve and Gram product.
     gram_work: gram::GramWork,
+    /// Scratch of the one-vector forward solve (a supernode's rows below its block).
+    single_tmp: Vec<f64>,
     factorized: bool,
     /// Identifies the current factor among every factorisation of the process (see
     /// [`SparseCholesky::generation`]).
@@ -146,6 +149,7 @@ impl SparseCholesky {
             permuted: Vec::new(),
             pre,
             gram_work: gram::GramWork::default(),
+            single_tmp: Vec::new(),
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -337,6 +341,11 @@ impl SparseCholesky {
     /// `x <- L^-1 x` for `columns` column-major vectors already in the factor's (permuted) order.
     fn forward_permuted_in_place(&mut self, x: &mut [f64], columns: usize) -> Result<()> {
         let n = self.dim();
+        if let (SymbolicCholeskyRaw::Supernodal(symbolic), 1) = (self.symbolic.raw(), columns) {
+            let llt = SupernodalLltRef::new(symbolic, &self.l_values);
+            single::forward(llt, x, &mut self.single_tmp);
+            return Ok(());
+        }
         self.reserve_columns(columns)?;
         let x = MatMut::from_column_major_slice_mut(x, n, columns);
         let stack = MemStack::new(&mut self.solve_mem);

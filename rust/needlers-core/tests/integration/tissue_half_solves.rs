@@ -96,6 +96,42 @@ fn backward_of_forward_is_the_full_solve() {
 }
 
 #[test]
+fn one_vector_half_solves_match_the_many_column_ones() {
+    // A single vector goes through the one-vector supernodal sweeps, two columns through faer's
+    // general kernels: the same forward half, and backward(forward(b)) the full solve.
+    for ordering in [FactorOrdering::NestedDissection, FactorOrdering::Amd] {
+        let mut tissue = assembled_with(FactorKind::Supernodal, ordering);
+        let n = tissue.dof_count();
+        let mut rng = Rng(0x2718_2818_2845_9045);
+        let pair: Vec<f64> = (0..2 * n).map(|_| rng.next()).collect();
+        let mut both = pair.clone();
+        tissue.forward_columns_with_factor(&mut both, 2).unwrap();
+        for c in 0..2 {
+            let mut one = pair[c * n..(c + 1) * n].to_vec();
+            tissue.forward_columns_with_factor(&mut one, 1).unwrap();
+            let reference = &both[c * n..(c + 1) * n];
+            let scale = max_abs(reference.iter().copied());
+            let err = max_abs(one.iter().zip(reference).map(|(a, b)| a - b)) / scale;
+            assert!(
+                err < 1e-12,
+                "{ordering:?}, column {c}: forward differs by {err:e}"
+            );
+            let mut full = vec![0.0; n];
+            tissue
+                .solve_with_factor(&pair[c * n..(c + 1) * n], &mut full)
+                .unwrap();
+            tissue.backward_with_factor(&mut one).unwrap();
+            let scale = max_abs(full.iter().copied());
+            let err = max_abs(one.iter().zip(&full).map(|(a, b)| a - b)) / scale;
+            assert!(
+                err < 1e-12,
+                "{ordering:?}, column {c}: solve differs by {err:e}"
+            );
+        }
+    }
+}
+
+#[test]
 fn sparse_forward_gram_matches_the_dense_forward_solve() {
     for kind in [FactorKind::Supernodal, FactorKind::Simplicial] {
         for ordering in [FactorOrdering::NestedDissection, FactorOrdering::Amd] {
