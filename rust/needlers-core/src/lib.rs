@@ -5,6 +5,7 @@
 
 pub mod constraints;
 pub mod control;
+mod cpu;
 pub mod error;
 pub mod insertion;
 pub mod mesh;

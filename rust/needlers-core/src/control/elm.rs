@@ -154,8 +154,7 @@ impl ElmPolicy {
             }
         }
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU has just been checked for the features the function is compiled with.
             return Ok(unsafe { self.evaluate_avx2(&v) });
         }

@@ -2,8 +2,8 @@
 //! [`LANES`] elements at a time.
 //!
 //! The per-element arithmetic of both passes is the same for every element, so it is written on
-//! arrays of one value per lane; compiled for AVX2 (chosen at run time, the wheel's baseline is
-//! SSE2) each lane array is one vector register. Only the node gathers and the force scatter stay
+//! arrays of one value per lane; compiled for AVX2 (chosen at run time: `crate::cpu`) each lane
+//! array is one vector register. Only the node gathers and the force scatter stay
 //! per element. The rest data are packed once, lane-major, into [`ElementLanes`].
 //!
 //! The results are the scalar passes' up to round-off: the rotation is the same warm-started
@@ -99,6 +99,12 @@ impl ElementLanes {
         self.len
     }
 
+    /// The blocks holding elements `first..first + count` (`first` a multiple of [`LANES`]).
+    fn blocks_of(&self, first: usize, count: usize) -> &[Block] {
+        debug_assert!(first % LANES == 0 && first + count <= self.len);
+        &self.blocks[first / LANES..(first + count).div_ceil(LANES)]
+    }
+
     /// The step's rotations of elements `first..first + out.len()` (`first` a multiple of
     /// [`LANES`]; the slices are those elements' entries): each warm start is extrapolated from
     /// the last two rotations (`q_last q_before^-1 q_last`, `before` becomes the last), then the
@@ -112,10 +118,9 @@ impl ElementLanes {
         guesses: &mut [UnitQuaternion<f64>],
         before: &mut [UnitQuaternion<f64>],
     ) -> Result<()> {
-        debug_assert!(first % LANES == 0 && first + out.len() <= self.len);
-        let blocks = &self.blocks[first / LANES..(first + out.len()).div_ceil(LANES)];
+        let blocks = self.blocks_of(first, out.len());
         #[cfg(target_arch = "x86_64")]
-        if avx2_fma() {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked at run time).
             return unsafe { rotations_avx2(blocks, first, x, out, guesses, before) };
         }
@@ -133,10 +138,9 @@ impl ElementLanes {
         v: &[Vector3<f64>],
         out: &mut [Vector3<f64>],
     ) {
-        debug_assert!(first % LANES == 0 && first + rotations.len() <= self.len);
-        let blocks = &self.blocks[first / LANES..(first + rotations.len()).div_ceil(LANES)];
+        let blocks = self.blocks_of(first, rotations.len());
         #[cfg(target_arch = "x86_64")]
-        if avx2_fma() {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked at run time).
             return unsafe { forces_avx2(blocks, rotations, x, c, v, out) };
         }
@@ -152,20 +156,14 @@ impl ElementLanes {
         count: usize,
         x: &[Vector3<f64>],
     ) -> InversionStats {
-        debug_assert!(first % LANES == 0 && first + count <= self.len);
-        let blocks = &self.blocks[first / LANES..(first + count).div_ceil(LANES)];
+        let blocks = self.blocks_of(first, count);
         #[cfg(target_arch = "x86_64")]
-        if avx2_fma() {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked at run time).
             return unsafe { inversion_avx2(blocks, count, x) };
         }
         inversion_portable(blocks, count, x)
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-fn avx2_fma() -> bool {
-    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -13,16 +13,11 @@ use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 /// `x <- L^-1 x` for one vector in the factor's order.
 pub(super) fn forward(llt: SupernodalLltRef<'_, usize, f64>, x: &mut [f64], tmp: &mut Vec<f64>) {
     #[cfg(target_arch = "x86_64")]
-    if avx2_fma() {
+    if crate::cpu::has_avx2_fma() {
         // SAFETY: the CPU has AVX2 and FMA (checked at run time).
         return unsafe { forward_avx2(llt, x, tmp) };
     }
     forward_portable(llt, x, tmp)
-}
-
-#[cfg(target_arch = "x86_64")]
-fn avx2_fma() -> bool {
-    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 #[cfg(target_arch = "x86_64")]
