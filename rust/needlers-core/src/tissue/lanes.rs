@@ -18,7 +18,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::element::TetElement;
 use super::inversion::InversionStats;
-use super::polar::polar_rotation_near;
+use super::polar::{polar_rotation_near, WARM_MAX_UPDATE_RAD, WARM_TOLERANCE_RAD};
 use crate::error::{NeedlersError, Result};
 
 /// Elements per block: one AVX2 register of `f64`.
@@ -27,11 +27,6 @@ pub(super) const LANES: usize = 4;
 /// Newton updates run on a whole block before the lanes still iterating go to the scalar
 /// routine. With the extrapolated warm start almost every element stops after one.
 const LANE_ITERATIONS: usize = 3;
-
-/// As in [`polar_rotation_near`]: the update angle (rad) below which the iteration has
-/// converged, and the largest update accepted before the SVD decides.
-const WARM_TOLERANCE_RAD: f64 = 1e-7;
-const WARM_MAX_UPDATE_RAD: f64 = 0.5;
 
 type Lane = [f64; LANES];
 
@@ -487,11 +482,7 @@ fn newton_polar(f: &[Lane; 9], start: LaneQuaternion) -> (LaneQuaternion, [bool;
         );
         let inverse_norm = lanes(|l| 1.0 / (stepped[0][l] * stepped[0][l] + norm[l]).sqrt());
         let minor2 = sub(mul(p00, p11), mul(p01, p01));
-        let pdet = lanes(|l| {
-            p00[l] * (p11[l] * p22[l] - p12[l] * p12[l])
-                - p01[l] * (p01[l] * p22[l] - p12[l] * p02[l])
-                + p02[l] * (p01[l] * p12[l] - p11[l] * p02[l])
-        });
+        let pdet = determinant(&[p00, p01, p02, p01, p11, p12, p02, p12, p22]);
         // Lane-wise, without branches (`&` rather than `&&`; a comparison with NaN is false, so a NaN
         // fails each test, where `is_finite` would move every value to an integer register).
         let accepted: [bool; LANES] = std::array::from_fn(|l| {

@@ -33,12 +33,12 @@ pub fn polar_rotation(f: &Matrix3<f64>) -> Option<Matrix3<f64>> {
 /// and a symmetric part of size `e x strain`: the stress changes by about `1e-14 E x strain` and
 /// the forces and the rotated stiffness by a relative 1e-14, at the level of round-off.
 /// In an insertion the first update is typically 1e-9..1e-6 rad, so one iteration usually suffices.
-const WARM_TOLERANCE_RAD: f64 = 1e-7;
+pub(super) const WARM_TOLERANCE_RAD: f64 = 1e-7;
 /// Iterations of the warm-started method before falling back to the SVD.
 const WARM_MAX_ITERATIONS: usize = 20;
 /// Largest accepted Newton update (rad): a larger one means the guess is far from the polar
 /// rotation (the linearisation does not hold), and the SVD decides.
-const WARM_MAX_UPDATE_RAD: f64 = 0.5;
+pub(super) const WARM_MAX_UPDATE_RAD: f64 = 0.5;
 
 /// The polar rotation of `f`, found from a nearby rotation `guess` (for example the element's
 /// rotation at the previous step) by Newton's method on the symmetry of `F R^T`.
