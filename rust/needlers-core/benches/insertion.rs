@@ -10,15 +10,17 @@
 //! `NEEDLERS_BENCH_SCENES=default` (or `default-curved`, `uniform-10mm`, `fine`, comma-separated)
 //! runs only those cases.
 //!
-//! Each case runs five times: with the default solver (the tissue's factorisation kept while
-//! element rotations stay within `simulation.tangent_max_rotation_rad`, and the tissue's responses
-//! at the constraint points kept with it; key `default`), with the same factorisation but the point
-//! responses solved again every step (the solver before they were kept; `responses-every-step`),
-//! with the straightforward refactor-every-step solver (`tangent_max_rotation_rad = 0`;
+//! Each case runs six times: with the default solver (the tissue's factorisation kept while
+//! element rotations stay within `simulation.tangent_max_rotation_rad`, stored in single precision,
+//! and the tissue's responses at the constraint points kept with it; key `default`), with the same
+//! factorisation stored in double precision (`double-factor`), with the point responses solved
+//! again every step (the solver before they were kept; `responses-every-step`), with the
+//! straightforward refactor-every-step solver (`tangent_max_rotation_rad = 0`, double precision;
 //! `refactor-every-step`), with the default solver whose tissue element passes use two threads (an
-//! insertion running alone; `threads-2`), and with the factorisation kept to 0.1 rad instead of
-//! the scene's tolerance (`tangent-0.1`), so the ratios are measured in the same run;
-//! `NEEDLERS_BENCH_SOLVERS` (keys, comma-separated) runs only those. Besides the medians the table gives each stage's mean, which is what a long job pays when
+//! insertion running alone; `threads-2`), and with the factorisation kept to 0.02 rad, the default
+//! scene's tolerance until 2026-12-23 (`tangent-0.02`), so the ratios are measured in the same run;
+//! `NEEDLERS_BENCH_SOLVERS` (keys, comma-separated) runs only those. Besides the medians the table
+//! gives each stage's mean, which is what a long job pays when
 //! only some steps refactorise.
 
 use std::fmt::Write as _;
@@ -28,6 +30,7 @@ use nalgebra::Vector3;
 use needlers_core::control::ControlledInsertion;
 use needlers_core::insertion::StageTimings;
 use needlers_core::scene::SceneConfig;
+use needlers_core::sparse::FactorPrecision;
 use needlers_core::Result;
 
 struct Case {
@@ -49,15 +52,26 @@ struct Solver {
     keep_point_responses: bool,
     /// Threads of the tissue's element passes (`Insertion::set_threads`).
     threads: usize,
+    /// Storage of the tissue's factor (`None`: the one its tangent policy chooses).
+    precision: Option<FactorPrecision>,
 }
 
-const SOLVERS: [Solver; 5] = [
+const SOLVERS: [Solver; 6] = [
     Solver {
         label: "default solver",
         key: "default",
         tangent_rad: None,
         keep_point_responses: true,
         threads: 1,
+        precision: None,
+    },
+    Solver {
+        label: "factor kept in double precision",
+        key: "double-factor",
+        tangent_rad: None,
+        keep_point_responses: true,
+        threads: 1,
+        precision: Some(FactorPrecision::Double),
     },
     Solver {
         label: "point responses every step",
@@ -65,6 +79,7 @@ const SOLVERS: [Solver; 5] = [
         tangent_rad: None,
         keep_point_responses: false,
         threads: 1,
+        precision: None,
     },
     Solver {
         label: "refactor every step",
@@ -72,6 +87,7 @@ const SOLVERS: [Solver; 5] = [
         tangent_rad: Some(0.0),
         keep_point_responses: false,
         threads: 1,
+        precision: None,
     },
     Solver {
         label: "default solver, element passes on 2 threads",
@@ -79,13 +95,15 @@ const SOLVERS: [Solver; 5] = [
         tangent_rad: None,
         keep_point_responses: true,
         threads: 2,
+        precision: None,
     },
     Solver {
-        label: "tangent kept to 0.1 rad",
-        key: "tangent-0.1",
-        tangent_rad: Some(0.1),
+        label: "tangent kept to 0.02 rad",
+        key: "tangent-0.02",
+        tangent_rad: Some(0.02),
         keep_point_responses: true,
         threads: 1,
+        precision: None,
     },
 ];
 
@@ -133,6 +151,9 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
     sim.insertion_mut()
         .set_keep_point_responses(solver.keep_point_responses);
     sim.insertion_mut().set_threads(solver.threads)?;
+    if let Some(precision) = solver.precision {
+        sim.insertion_mut().set_factor_precision(precision);
+    }
     let dofs = sim.insertion().tissue().dof_count();
     let end = Vector3::new(0.0, 0.0, case.depth_m);
     let v = config.controller.insertion_speed_m_s * sim.insertion().dt_s();

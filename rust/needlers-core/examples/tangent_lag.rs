@@ -8,6 +8,9 @@
 //! `TOL_RAD` (default: the scene's `simulation.tangent_max_rotation_rad`), `CURVE_MM` (sine overlay
 //! along x, default 0), `SCENE=file.toml` (keys over the default scene, or a packaged scene's name), `PRINT_FROM=k` (print every
 //! step for 20 steps from step k, then every 10th; default every 100th and the last 25).
+//! `REFERENCE=double-factor` makes the reference run keep its factorisation to the same tolerance,
+//! stored in double precision instead of every step: it isolates the effect of the kept factor's
+//! single-precision storage.
 //! `PERTURB_M=d` is the control experiment: both runs refactorise every step and the second one's
 //! target is moved by `d` (m) along x, which shows how far the closed loop itself amplifies a small
 //! difference.
@@ -15,6 +18,7 @@
 use nalgebra::Vector3;
 use needlers_core::control::ControlledInsertion;
 use needlers_core::scene::SceneConfig;
+use needlers_core::sparse::FactorPrecision;
 
 fn env_f64(key: &str, default: f64) -> f64 {
     std::env::var(key)
@@ -40,14 +44,20 @@ fn main() -> needlers_core::Result<()> {
         Err(_) => SceneConfig::default_scene()?,
     };
     let tol = env_f64("TOL_RAD", scene.simulation.tangent_max_rotation_rad);
+    let double_factor = std::env::var("REFERENCE").is_ok_and(|r| r == "double-factor");
     let mut exact_config = scene.clone();
-    exact_config.simulation.tangent_max_rotation_rad = 0.0;
+    exact_config.simulation.tangent_max_rotation_rad = if double_factor { tol } else { 0.0 };
     let perturb_m = env_f64("PERTURB_M", 0.0);
     let from = env_f64("PRINT_FROM", f64::INFINITY) as usize;
     let mut lagged_config = scene;
     lagged_config.simulation.tangent_max_rotation_rad = if perturb_m != 0.0 { 0.0 } else { tol };
     let mut exact = ControlledInsertion::new(&exact_config)?;
     let mut lagged = ControlledInsertion::new(&lagged_config)?;
+    if double_factor {
+        exact
+            .insertion_mut()
+            .set_factor_precision(FactorPrecision::Double);
+    }
     // As the rollout: the robot first aligns the needle with the chord.
     exact.insertion_mut().align_needle(&end)?;
     lagged.insertion_mut().align_needle(&end)?;
@@ -66,15 +76,21 @@ fn main() -> needlers_core::Result<()> {
     let v = exact_config.controller.insertion_speed_m_s * exact.insertion().dt_s();
     let steps = (length / v).ceil() as usize;
     let (mut worst, mut worst_step, mut worst_tissue) = (0.0_f64, 0, 0.0_f64);
+    // Largest differences of the command (m) and of the shaft's and tip's lateral forces (N).
+    let (mut worst_command, mut worst_shaft_n, mut worst_tip_n) = (0.0_f64, 0.0_f64, 0.0_f64);
     let (mut t_exact, mut t_lagged) = (Vec::new(), Vec::new());
     // Sums of squared tip-to-target distances after puncture, and their counts.
     let (mut se_exact, mut se_lagged, mut n_exact, mut n_lagged) = (0.0, 0.0, 0usize, 0usize);
     for k in 0..steps {
         let s = (k + 1) as f64 * v;
         let (target, ahead) = (path(s.min(length)), path(s + exact.inverse().lookahead_m()));
-        let (re, _) = exact.step_inverse(&target, Some(&ahead))?;
+        let (re, ce) = exact.step_inverse(&target, Some(&ahead))?;
         let shifted = target + Vector3::x() * perturb_m;
-        let (rl, _) = lagged.step_inverse(&shifted, Some(&ahead))?;
+        let (rl, cl) = lagged.step_inverse(&shifted, Some(&ahead))?;
+        worst_command = worst_command.max((ce.displacement_m - cl.displacement_m).norm());
+        worst_shaft_n =
+            worst_shaft_n.max((re.shaft_lateral_force_n - rl.shaft_lateral_force_n).abs());
+        worst_tip_n = worst_tip_n.max((re.tip_lateral_force_n - rl.tip_lateral_force_n).abs());
         if re.punctured {
             se_exact += (re.tip_position_m - target).norm_squared();
             n_exact += 1;
@@ -145,6 +161,10 @@ fn main() -> needlers_core::Result<()> {
         "tol {tol:e} rad: largest tip difference {:.3e} m (step {worst_step}), tissue node {worst_tissue:.3e} m; {f} factorisations, {r} reuses ({:.1} % refactorised)",
         worst,
         100.0 * f as f64 / (f + r) as f64
+    );
+    println!(
+        "largest command difference {:.3e} m, shaft lateral force {worst_shaft_n:.3e} N, tip lateral {worst_tip_n:.3e} N",
+        worst_command
     );
     println!(
         "tip RMSE exact {:.1} um, lagged {:.1} um",

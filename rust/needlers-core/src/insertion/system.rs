@@ -198,6 +198,12 @@ impl Insertion {
         self.work.responses.solve_every_step = !keep;
     }
 
+    /// Sets the precision the tissue's step factor is stored in (default: the one its tangent
+    /// policy chose, [`Tissue::set_tangent_refresh`]).
+    pub fn set_factor_precision(&mut self, precision: crate::sparse::FactorPrecision) {
+        self.tissue.set_factor_precision(precision);
+    }
+
     /// Lets the tissue's per-step element passes use up to `threads` threads (default 1; see
     /// [`Tissue::set_threads`]): for an insertion that runs alone on a multi-core host. Errors
     /// outside 1..=64.

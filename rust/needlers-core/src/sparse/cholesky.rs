@@ -35,6 +35,20 @@ pub enum FactorKind {
     Supernodal,
 }
 
+/// How a numeric factor is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorPrecision {
+    /// The factor as computed, in double precision.
+    #[default]
+    Double,
+    /// The factor's values rounded to single precision (24-bit significands), every solve then
+    /// using that rounded factor `L~`, so with the matrix `L~ L~^T`, within about `6e-8` (relative,
+    /// per entry of `L`) of the one factorised; solves still compute in double precision. The
+    /// one-vector solves of a supernodal factor read the values as `f32`, half the bytes of
+    /// the double factor: they are memory-bound at the default scene's size.
+    Single,
+}
+
 /// Source of [`SparseCholesky::generation`] (starts at 1: 0 means never factorised).
 static NEXT_GENERATION: AtomicU64 = AtomicU64::new(1);
 
@@ -59,6 +73,11 @@ pub struct SparseCholesky {
     gram_work: gram::GramWork,
     /// Scratch of the one-vector forward solve (a supernode's rows below its block).
     single_tmp: Vec<f64>,
+    /// How the next factorisation is stored.
+    precision: FactorPrecision,
+    /// The supernodal factor's values in single precision, read by the one-vector solves, when
+    /// the current factor is stored rounded ([`FactorPrecision::Single`]).
+    single_values: Option<Vec<f32>>,
     factorized: bool,
     /// Identifies the current factor among every factorisation of the process (see
     /// [`SparseCholesky::generation`]).
@@ -150,6 +169,8 @@ impl SparseCholesky {
             pre,
             gram_work: gram::GramWork::default(),
             single_tmp: Vec::new(),
+            precision: FactorPrecision::Double,
+            single_values: None,
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -182,6 +203,41 @@ impl SparseCholesky {
         self.generation
     }
 
+    /// Sets how the factors of the next [`SparseCholesky::factorize`] calls are stored (the current
+    /// factor keeps its own).
+    pub fn set_precision(&mut self, precision: FactorPrecision) {
+        self.precision = precision;
+    }
+
+    /// How the next factorisation is stored.
+    pub fn precision(&self) -> FactorPrecision {
+        self.precision
+    }
+
+    /// After a factorisation stored in single precision: rounds the factor's values in place, so
+    /// that faer's solves use the same factor as the one-vector sweeps, and keeps their `f32`
+    /// copy for those (supernodal factors; the simplicial one has no such sweeps).
+    fn store_rounded(&mut self) {
+        let single = self.precision == FactorPrecision::Single;
+        if !single {
+            self.single_values = None;
+            return;
+        }
+        let supernodal = self.is_supernodal();
+        let values = self.single_values.get_or_insert_with(Vec::new);
+        values.clear();
+        for v in self.l_values.iter_mut() {
+            let rounded = *v as f32;
+            *v = f64::from(rounded);
+            if supernodal {
+                values.push(rounded);
+            }
+        }
+        if !supernodal {
+            self.single_values = None;
+        }
+    }
+
     /// Numeric factorisation of the matrix whose lower triangle, in the pattern's slot order, is
     /// `values`. Errors with [`NeedlersError::Solver`] when the matrix is not positive definite
     /// (the pivot index is reported in the permuted order).
@@ -211,6 +267,7 @@ impl SparseCholesky {
                     "sparse Cholesky factorisation failed ({e:?}): the matrix is not positive definite"
                 ))
             })?;
+        self.store_rounded();
         self.factorized = true;
         Ok(())
     }
@@ -342,8 +399,14 @@ impl SparseCholesky {
     fn forward_permuted_in_place(&mut self, x: &mut [f64], columns: usize) -> Result<()> {
         let n = self.dim();
         if let (SymbolicCholeskyRaw::Supernodal(symbolic), 1) = (self.symbolic.raw(), columns) {
-            let llt = SupernodalLltRef::new(symbolic, &self.l_values);
-            single::forward(llt, x, &mut self.single_tmp);
+            let tmp = &mut self.single_tmp;
+            match &self.single_values {
+                Some(values) => single::forward(single::Factor { symbolic, values }, x, tmp),
+                None => {
+                    let values = &self.l_values;
+                    single::forward(single::Factor { symbolic, values }, x, tmp)
+                }
+            }
             return Ok(());
         }
         self.reserve_columns(columns)?;
@@ -375,20 +438,21 @@ impl SparseCholesky {
         self.permuted.resize(n.max(self.permuted.len()), 0.0);
         let x = &mut self.permuted[..n];
         x.copy_from_slice(rhs);
-        let xm = MatMut::from_column_major_slice_mut(x, n, 1);
-        let stack = MemStack::new(&mut self.solve_mem);
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(symbolic) => {
-                SupernodalLltRef::new(symbolic, &self.l_values).l_transpose_solve_with_conj(
-                    Conj::No,
-                    xm,
-                    Par::Seq,
-                    stack,
-                );
+                let tmp = &mut self.single_tmp;
+                match &self.single_values {
+                    Some(values) => single::backward(single::Factor { symbolic, values }, x, tmp),
+                    None => {
+                        let values = &self.l_values;
+                        single::backward(single::Factor { symbolic, values }, x, tmp)
+                    }
+                }
             }
             SymbolicCholeskyRaw::Simplicial(symbolic) => {
                 let l = SimplicialLltRef::new(symbolic, &self.l_values);
                 let l = SparseColMatRef::new(symbolic.factor(), l.values());
+                let xm = MatMut::from_column_major_slice_mut(x, n, 1);
                 triangular_solve::solve_lower_triangular_transpose_in_place(
                     l,
                     Conj::No,

@@ -5,6 +5,6 @@ mod cholesky;
 mod ordering;
 mod pattern;
 
-pub use cholesky::{FactorKind, SparseCholesky};
+pub use cholesky::{FactorKind, FactorPrecision, SparseCholesky};
 pub use ordering::{nested_dissection, FactorOrdering};
 pub use pattern::BlockPattern;

@@ -11,7 +11,7 @@ use super::system::{DofMap, ReducedSystem};
 use super::tangent::{TangentRefresh, TangentState};
 use crate::error::{NeedlersError, Result};
 use crate::mesh::TetMesh;
-use crate::sparse::{FactorKind, FactorOrdering};
+use crate::sparse::{FactorKind, FactorOrdering, FactorPrecision};
 
 /// A deformable body of co-rotational linear tetrahedra (SOFA `TetrahedronFEMForceField`, method
 /// "polar") with lumped mass and Rayleigh damping.
@@ -164,14 +164,35 @@ impl Tissue {
         })
     }
 
-    /// Sets when the dynamic step refactorises its matrix (default: every step).
+    /// Sets when the dynamic step refactorises its matrix (default: every step), and the
+    /// precision its factor is stored in with it: a kept factorisation
+    /// ([`TangentRefresh::WhenRotated`]) is already a tangent of older rotations, so it is stored in
+    /// single precision ([`FactorPrecision::Single`], a relative perturbation of about `6e-8`
+    /// against the lag's up to the tolerance's angle); the exact every-step solver stays in double.
+    /// [`Tissue::set_factor_precision`] afterwards overrides the precision.
     pub fn set_tangent_refresh(&mut self, refresh: TangentRefresh) -> Result<()> {
         if let TangentRefresh::WhenRotated { max_rotation_rad } = refresh {
             TangentRefresh::from_tolerance(max_rotation_rad)?;
         }
         self.tangent.refresh = refresh;
         self.tangent.invalidate();
+        self.set_factor_precision(match refresh {
+            TangentRefresh::EveryStep => FactorPrecision::Double,
+            TangentRefresh::WhenRotated { .. } => FactorPrecision::Single,
+        });
         Ok(())
+    }
+
+    /// Sets the precision the step's factor is stored in from the next factorisation on (which
+    /// this forces).
+    pub fn set_factor_precision(&mut self, precision: FactorPrecision) {
+        self.system.cholesky.set_precision(precision);
+        self.tangent.invalidate();
+    }
+
+    /// The precision the step's factor is stored in.
+    pub fn factor_precision(&self) -> FactorPrecision {
+        self.system.cholesky.precision()
     }
 
     /// The refactorisation policy of the dynamic step.

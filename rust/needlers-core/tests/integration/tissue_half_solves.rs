@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace};
-use needlers_core::sparse::{FactorKind, FactorOrdering};
+use needlers_core::sparse::{FactorKind, FactorOrdering, FactorPrecision};
 use needlers_core::tissue::{Rayleigh, Tissue};
 
 use crate::random_support::Rng;
@@ -16,6 +16,10 @@ fn assembled(kind: FactorKind) -> Tissue {
 }
 
 fn assembled_with(kind: FactorKind, ordering: FactorOrdering) -> Tissue {
+    assembled_in(kind, ordering, FactorPrecision::Double)
+}
+
+fn assembled_in(kind: FactorKind, ordering: FactorOrdering, precision: FactorPrecision) -> Tissue {
     let mesh = box_mesh([0.1, 0.1, 0.14], [4, 4, 5]).unwrap();
     let mut fixed = Vec::new();
     for face in [BoxFace::ZMax, BoxFace::XMin, BoxFace::XMax] {
@@ -24,6 +28,7 @@ fn assembled_with(kind: FactorKind, ordering: FactorOrdering) -> Tissue {
     let mut tissue =
         Tissue::with_factorization(mesh, TEST_FOAM, &fixed, Rayleigh::default(), kind, ordering)
             .unwrap();
+    tissue.set_factor_precision(precision);
     let mut rng = Rng(0x1234_5678_9abc_def1);
     let x: Vec<Vector3<f64>> = tissue
         .positions()
@@ -98,9 +103,17 @@ fn backward_of_forward_is_the_full_solve() {
 #[test]
 fn one_vector_half_solves_match_the_many_column_ones() {
     // A single vector goes through the one-vector supernodal sweeps, two columns through faer's
-    // general kernels: the same forward half, and backward(forward(b)) the full solve.
-    for ordering in [FactorOrdering::NestedDissection, FactorOrdering::Amd] {
-        let mut tissue = assembled_with(FactorKind::Supernodal, ordering);
+    // general kernels: the same forward half, and backward(forward(b)) the full solve, with the
+    // factor in either precision (the sweeps read the single one's f32 copy, faer its rounded
+    // f64 values).
+    let cases = [
+        (FactorOrdering::NestedDissection, FactorPrecision::Double),
+        (FactorOrdering::Amd, FactorPrecision::Double),
+        (FactorOrdering::NestedDissection, FactorPrecision::Single),
+        (FactorOrdering::Amd, FactorPrecision::Single),
+    ];
+    for (ordering, precision) in cases {
+        let mut tissue = assembled_in(FactorKind::Supernodal, ordering, precision);
         let n = tissue.dof_count();
         let mut rng = Rng(0x2718_2818_2845_9045);
         let pair: Vec<f64> = (0..2 * n).map(|_| rng.next()).collect();
@@ -114,7 +127,7 @@ fn one_vector_half_solves_match_the_many_column_ones() {
             let err = max_abs(one.iter().zip(reference).map(|(a, b)| a - b)) / scale;
             assert!(
                 err < 1e-12,
-                "{ordering:?}, column {c}: forward differs by {err:e}"
+                "{ordering:?}, {precision:?}, column {c}: forward differs by {err:e}"
             );
             let mut full = vec![0.0; n];
             tissue
@@ -125,9 +138,42 @@ fn one_vector_half_solves_match_the_many_column_ones() {
             let err = max_abs(one.iter().zip(&full).map(|(a, b)| a - b)) / scale;
             assert!(
                 err < 1e-12,
-                "{ordering:?}, column {c}: solve differs by {err:e}"
+                "{ordering:?}, {precision:?}, column {c}: solve differs by {err:e}"
             );
         }
+    }
+}
+
+#[test]
+fn a_factor_stored_in_single_precision_solves_a_matrix_within_its_rounding() {
+    // The single factor is the double one rounded to 24-bit significands (relative 2^-24 = 6e-8
+    // per entry), so its solves move by about that times the matrix's conditioning, and by more
+    // than the double solve's round-off, which shows the rounding is applied.
+    let mut rng = Rng(0x1618_0339_8874_9894);
+    for kind in [FactorKind::Supernodal, FactorKind::Simplicial] {
+        let mut double = assembled_in(kind, FactorOrdering::default(), FactorPrecision::Double);
+        let mut single = assembled_in(kind, FactorOrdering::default(), FactorPrecision::Single);
+        assert_eq!(single.factor_precision(), FactorPrecision::Single);
+        let n = double.dof_count();
+        let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+        let (mut x_double, mut x_single) = (vec![0.0; n], vec![0.0; n]);
+        double.solve_with_factor(&b, &mut x_double).unwrap();
+        single.solve_with_factor(&b, &mut x_single).unwrap();
+        let scale = max_abs(x_double.iter().copied());
+        let diff = max_abs(x_double.iter().zip(&x_single).map(|(a, b)| a - b)) / scale;
+        assert!(
+            diff > 1e-12 && diff < 1e-5,
+            "{kind:?}: single and double solves differ by {diff:e}"
+        );
+        // The one-vector halves read the same rounded factor.
+        let mut halves = b.clone();
+        single.forward_columns_with_factor(&mut halves, 1).unwrap();
+        single.backward_with_factor(&mut halves).unwrap();
+        let err = max_abs(halves.iter().zip(&x_single).map(|(a, b)| a - b)) / scale;
+        assert!(
+            err < 1e-12,
+            "{kind:?}: single halves differ from its solve by {err:e}"
+        );
     }
 }
 

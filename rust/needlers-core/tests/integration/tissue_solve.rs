@@ -3,6 +3,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 use needlers_core::mesh::{box_mesh, BoxFace, TetMesh};
+use needlers_core::sparse::FactorPrecision;
 use needlers_core::tissue::{
     Material, Rayleigh, StaticLoad, StaticSolution, TangentRefresh, Tissue,
 };
@@ -401,6 +402,26 @@ fn tangent_is_rebuilt_when_an_element_turns_past_the_tolerance() {
         factorised > 1 && reused > 1,
         "{factorised} factorisations, {reused} reuses"
     );
+}
+
+#[test]
+fn a_kept_factor_is_stored_in_single_precision_and_the_exact_one_in_double() {
+    let (mesh, fixed) = foam_block([2, 2, 2]);
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
+    assert_eq!(tissue.factor_precision(), FactorPrecision::Double);
+    tissue
+        .set_tangent_refresh(TangentRefresh::from_tolerance(0.1).unwrap())
+        .unwrap();
+    assert_eq!(tissue.factor_precision(), FactorPrecision::Single);
+    tissue
+        .set_tangent_refresh(TangentRefresh::EveryStep)
+        .unwrap();
+    assert_eq!(tissue.factor_precision(), FactorPrecision::Double);
+    tissue
+        .set_tangent_refresh(TangentRefresh::from_tolerance(0.1).unwrap())
+        .unwrap();
+    tissue.set_factor_precision(FactorPrecision::Double);
+    assert_eq!(tissue.factor_precision(), FactorPrecision::Double);
 }
 
 #[test]
