@@ -18,7 +18,7 @@ from needlers.trajectories import straight
 from small_case import SMALL_SCENE
 
 # The content hash of the built-in default scene that the packaged model and the published results record.
-DEFAULT_SCENE_SHA256 = "c792122df8b6597b01f9320535e4dbecc7b57fd165d14b62a02e60890b676c11"
+DEFAULT_SCENE_SHA256 = "61321ed6e3985e3b11d02a1f3ee6cfa4b1b183af7c868aa3dc280f448e31622f"
 
 SINE = """
 [tissue.motion]
