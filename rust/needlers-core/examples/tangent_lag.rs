@@ -76,6 +76,8 @@ fn main() -> needlers_core::Result<()> {
     let v = exact_config.controller.insertion_speed_m_s * exact.insertion().dt_s();
     let steps = (length / v).ceil() as usize;
     let (mut worst, mut worst_step, mut worst_tissue) = (0.0_f64, 0, 0.0_f64);
+    // (step, node) of the largest tissue-node difference.
+    let mut worst_tissue_at = (0, 0);
     // Largest differences of the command (m) and of the shaft's and tip's lateral forces (N).
     let (mut worst_command, mut worst_shaft_n, mut worst_tip_n) = (0.0_f64, 0.0_f64, 0.0_f64);
     let (mut t_exact, mut t_lagged) = (Vec::new(), Vec::new());
@@ -102,15 +104,19 @@ fn main() -> needlers_core::Result<()> {
         t_exact.push(re.timings.total_s());
         t_lagged.push(rl.timings.total_s());
         let d = (re.tip_position_m - rl.tip_position_m).norm();
-        let tissue_d = exact
+        let (tissue_node, tissue_d) = exact
             .insertion()
             .tissue()
             .positions()
             .iter()
             .zip(lagged.insertion().tissue().positions())
             .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
-        worst_tissue = worst_tissue.max(tissue_d);
+            .enumerate()
+            .fold((0, 0.0), |acc, (i, d)| if d > acc.1 { (i, d) } else { acc });
+        if tissue_d > worst_tissue {
+            worst_tissue = tissue_d;
+            worst_tissue_at = (k, tissue_node);
+        }
         if d > worst {
             (worst, worst_step) = (d, k);
         }
@@ -158,8 +164,11 @@ fn main() -> needlers_core::Result<()> {
     let (me, de) = stats(&mut t_exact);
     let (ml, dl) = stats(&mut t_lagged);
     println!(
-        "tol {tol:e} rad: largest tip difference {:.3e} m (step {worst_step}), tissue node {worst_tissue:.3e} m; {f} factorisations, {r} reuses ({:.1} % refactorised)",
+        "tol {tol:e} rad: largest tip difference {:.3e} m (step {worst_step}), tissue node {worst_tissue:.3e} m (step {}, node {}, rest {:?} mm); {f} factorisations, {r} reuses ({:.1} % refactorised)",
         worst,
+        worst_tissue_at.0,
+        worst_tissue_at.1,
+        (1e3 * exact.insertion().tissue().mesh().nodes()[worst_tissue_at.1]).as_slice(),
         100.0 * f as f64 / (f + r) as f64
     );
     println!(
