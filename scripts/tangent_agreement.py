@@ -7,7 +7,7 @@ controller, the shipped ELM on x-sine 37 (off the teacher's path), and a noisy s
 (target noise +-0.25 mm, seed 7) to (-6, 6, 110) mm. Prints, per insertion and tolerance, the steps that
 refactorised and the largest differences to the exact run over all steps: tip position, command, the shaft's
 and the tip's lateral force, and the wall time of each run (two run at a time, so compare walls within one
-insertion). The table of docs/performance.md, "The tangent tolerance", comes from it.
+insertion). The newest tangent-tolerance table of docs/performance.md comes from it.
 """
 
 from __future__ import annotations
