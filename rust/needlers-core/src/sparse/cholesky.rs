@@ -218,24 +218,21 @@ impl SparseCholesky {
     /// that faer's solves use the same factor as the one-vector sweeps, and keeps their `f32`
     /// copy for those (supernodal factors; the simplicial one has no such sweeps).
     fn store_rounded(&mut self) {
-        let single = self.precision == FactorPrecision::Single;
-        if !single {
+        if self.precision == FactorPrecision::Double {
             self.single_values = None;
             return;
         }
-        let supernodal = self.is_supernodal();
-        let values = self.single_values.get_or_insert_with(Vec::new);
-        values.clear();
         for v in self.l_values.iter_mut() {
-            let rounded = *v as f32;
-            *v = f64::from(rounded);
-            if supernodal {
-                values.push(rounded);
-            }
+            *v = f64::from(*v as f32);
         }
-        if !supernodal {
-            self.single_values = None;
-        }
+        self.single_values = if self.is_supernodal() {
+            let mut values = self.single_values.take().unwrap_or_default();
+            values.clear();
+            values.extend(self.l_values.iter().map(|&v| v as f32));
+            Some(values)
+        } else {
+            None
+        };
     }
 
     /// Numeric factorisation of the matrix whose lower triangle, in the pattern's slot order, is
