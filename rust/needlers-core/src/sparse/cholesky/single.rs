@@ -5,10 +5,13 @@
 //! faer's supernodal solves serve any number of right-hand sides through its general triangular
 //! solve and matrix-product kernels, whose set-up per supernode weighs on one vector over the small
 //! supernodes of a 3D foam. The step's free motion solves one vector, so these loops do the same
-//! arithmetic directly: the forward half as two column updates per column, the backward half as
-//! two dot products per column with eight partial sums (so they vectorise). Both are memory-bound
-//! at the default scene's size, so their time follows the bytes of the stored factor. Compiled a
-//! second time for AVX2 and FMA, chosen at run time (the wheel's baseline is SSE2).
+//! arithmetic directly: the forward half as two column updates per column; the backward half as
+//! dot products with eight partial sums (so they vectorise), first those of the rows below each
+//! supernode's triangle, which are independent and so run in memory order, then the triangle's,
+//! last column first (with a cold cache this order measured 10-25 % faster than one pass from the
+//! last column). Both halves are memory-bound at the default scene's size, so their time follows
+//! the bytes of the stored factor.
+//! Compiled a second time for AVX2 and FMA, chosen at run time (the wheel's baseline is SSE2).
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
@@ -128,10 +131,16 @@ fn backward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f
         tmp.clear();
         tmp.extend(sn.pattern.iter().map(|&row| x[row]));
         let top = &mut x[sn.start..sn.start + sn.size];
+        // The rows below the diagonal block first, `top -= B^T tmp`: every column's dot product
+        // is independent, so they run in memory order.
+        for (j, c) in sn.block.chunks_exact(rows).enumerate() {
+            top[j] -= dot(&c[sn.size..], tmp);
+        }
+        // Then the triangle, last column first.
         for j in (0..sn.size).rev() {
-            let col = &sn.block[j * rows..(j + 1) * rows];
-            let below = dot(&col[sn.size..], tmp) + dot(&col[j + 1..sn.size], &top[j + 1..]);
-            top[j] = (top[j] - below) / col[j].get();
+            let c = &sn.block[j * rows..(j + 1) * rows];
+            let below = dot(&c[j + 1..sn.size], &top[j + 1..]);
+            top[j] = (top[j] - below) / c[j].get();
         }
     }
 }

@@ -2,31 +2,35 @@
 //! [`LANES`] elements at a time.
 //!
 //! The per-element arithmetic of both passes is the same for every element, so it is written on
-//! arrays of one value per lane; compiled for AVX2 (chosen at run time: `crate::cpu`) each lane
-//! array is one vector register. Only the node gathers and the force scatter stay
+//! lanes ([`simd::Simd4`]): plain arrays on any CPU, one AVX2 register each where the CPU has AVX2
+//! and FMA (chosen at run time: `crate::cpu`). Only the node gathers and the force scatter stay
 //! per element. The rest data are packed once, lane-major, into [`ElementLanes`].
 //!
 //! The results are the scalar passes' up to round-off: the rotation is the same warm-started
 //! Newton iteration ([`polar_rotation_near`]) with the same tolerance and the same checks, run on
 //! all lanes of a block until each has converged; a lane that takes more than
-//! [`LANE_ITERATIONS`] updates, or that any check sends to the SVD, is finished by the scalar
+//! [`kernels::LANE_ITERATIONS`] updates, or that any check sends to the SVD, is finished by the scalar
 //! routine from its starting guess. The force uses `sum_j (R^T x_j - X_j) b_j^T = R^T F - I`
 //! (the shape-function gradients sum to zero and `sum_j X_j b_j^T = I`), so it needs the rest edge
 //! inverse only.
+
+mod kernels;
+mod simd;
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::element::TetElement;
 use super::inversion::InversionStats;
-use super::polar::{polar_rotation_near, WARM_MAX_UPDATE_RAD, WARM_TOLERANCE_RAD};
+use super::polar::polar_rotation_near;
 use crate::error::{NeedlersError, Result};
+use kernels::{
+    array4, array9, determinant, load9, mat_mul, newton_polar, quaternion_mul, rotation_matrix,
+    transposed_mul, LaneQuaternion,
+};
+use simd::Simd4;
 
 /// Elements per block: one AVX2 register of `f64`.
 pub(super) const LANES: usize = 4;
-
-/// Newton updates run on a whole block before the lanes still iterating go to the scalar
-/// routine. With the extrapolated warm start almost every element stops after one.
-const LANE_ITERATIONS: usize = 3;
 
 type Lane = [f64; LANES];
 
@@ -119,7 +123,7 @@ impl ElementLanes {
             // SAFETY: the CPU has AVX2 and FMA (checked at run time).
             return unsafe { rotations_avx2(blocks, first, x, out, guesses, before) };
         }
-        rotations_portable(blocks, first, x, out, guesses, before)
+        rotations::<Lane>(blocks, first, x, out, guesses, before)
     }
 
     /// Adds `-R K_e (R^T (x_e + c v_e) - X_e)` (N) of elements `first..first + rotations.len()`
@@ -139,7 +143,7 @@ impl ElementLanes {
             // SAFETY: the CPU has AVX2 and FMA (checked at run time).
             return unsafe { forces_avx2(blocks, rotations, x, c, v, out) };
         }
-        forces_portable(blocks, rotations, x, c, v, out)
+        forces::<Lane>(blocks, rotations, x, c, v, out)
     }
 
     /// [`InversionStats::of`] for elements `first..first + count` (`first` a multiple of
@@ -157,7 +161,7 @@ impl ElementLanes {
             // SAFETY: the CPU has AVX2 and FMA (checked at run time).
             return unsafe { inversion_avx2(blocks, count, x) };
         }
-        inversion_portable(blocks, count, x)
+        inversion::<Lane>(blocks, count, x)
     }
 }
 
@@ -171,7 +175,7 @@ unsafe fn rotations_avx2(
     guesses: &mut [UnitQuaternion<f64>],
     before: &mut [UnitQuaternion<f64>],
 ) -> Result<()> {
-    rotations_portable(blocks, first, x, out, guesses, before)
+    rotations::<std::arch::x86_64::__m256d>(blocks, first, x, out, guesses, before)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -184,127 +188,26 @@ unsafe fn forces_avx2(
     v: &[Vector3<f64>],
     out: &mut [Vector3<f64>],
 ) {
-    forces_portable(blocks, rotations, x, c, v, out)
+    forces::<std::arch::x86_64::__m256d>(blocks, rotations, x, c, v, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn inversion_avx2(blocks: &[Block], count: usize, x: &[Vector3<f64>]) -> InversionStats {
-    inversion_portable(blocks, count, x)
-}
-
-#[inline(always)]
-fn lanes(f: impl FnMut(usize) -> f64) -> Lane {
-    std::array::from_fn(f)
-}
-
-#[inline(always)]
-fn mul(a: Lane, b: Lane) -> Lane {
-    lanes(|l| a[l] * b[l])
-}
-
-#[inline(always)]
-fn add(a: Lane, b: Lane) -> Lane {
-    lanes(|l| a[l] + b[l])
-}
-
-#[inline(always)]
-fn sub(a: Lane, b: Lane) -> Lane {
-    lanes(|l| a[l] - b[l])
-}
-
-#[inline(always)]
-fn scale(s: f64, a: Lane) -> Lane {
-    lanes(|l| s * a[l])
-}
-
-/// `a0 b0 + a1 b1 + a2 b2` per lane.
-#[inline(always)]
-fn dot3(a: [Lane; 3], b: [Lane; 3]) -> Lane {
-    lanes(|l| a[0][l] * b[0][l] + a[1][l] * b[1][l] + a[2][l] * b[2][l])
-}
-
-/// Row-major 3x3 product `a b` per lane.
-#[inline(always)]
-fn mat_mul(a: &[Lane; 9], b: &[Lane; 9]) -> [Lane; 9] {
-    std::array::from_fn(|k| {
-        let (r, c) = (k / 3, k % 3);
-        dot3(
-            [a[3 * r], a[3 * r + 1], a[3 * r + 2]],
-            [b[c], b[3 + c], b[6 + c]],
-        )
-    })
-}
-
-/// Row-major 3x3 product `a b^T` per lane.
-#[inline(always)]
-fn mat_mul_transposed(a: &[Lane; 9], b: &[Lane; 9]) -> [Lane; 9] {
-    std::array::from_fn(|k| {
-        let (r, c) = (k / 3, k % 3);
-        dot3(
-            [a[3 * r], a[3 * r + 1], a[3 * r + 2]],
-            [b[3 * c], b[3 * c + 1], b[3 * c + 2]],
-        )
-    })
-}
-
-/// Row-major 3x3 product `a^T b` per lane.
-#[inline(always)]
-fn transposed_mul(a: &[Lane; 9], b: &[Lane; 9]) -> [Lane; 9] {
-    std::array::from_fn(|k| {
-        let (r, c) = (k / 3, k % 3);
-        dot3([a[r], a[3 + r], a[6 + r]], [b[c], b[3 + c], b[6 + c]])
-    })
-}
-
-/// A quaternion per lane, `(w, i, j, k)`.
-type LaneQuaternion = [Lane; 4];
-
-/// Hamilton product `a b` per lane.
-#[inline(always)]
-fn quaternion_mul(a: &LaneQuaternion, b: &LaneQuaternion) -> LaneQuaternion {
-    let [aw, ai, aj, ak] = *a;
-    let [bw, bi, bj, bk] = *b;
-    [
-        lanes(|l| aw[l] * bw[l] - ai[l] * bi[l] - aj[l] * bj[l] - ak[l] * bk[l]),
-        lanes(|l| aw[l] * bi[l] + ai[l] * bw[l] + aj[l] * bk[l] - ak[l] * bj[l]),
-        lanes(|l| aw[l] * bj[l] - ai[l] * bk[l] + aj[l] * bw[l] + ak[l] * bi[l]),
-        lanes(|l| aw[l] * bk[l] + ai[l] * bj[l] - aj[l] * bi[l] + ak[l] * bw[l]),
-    ]
-}
-
-/// The rotation matrix (row-major) of a unit quaternion per lane.
-#[inline(always)]
-fn rotation_matrix(q: &LaneQuaternion) -> [Lane; 9] {
-    let [w, i, j, k] = *q;
-    let sq = |a: Lane, b: Lane| mul(a, b);
-    let (ww, ii, jj, kk) = (sq(w, w), sq(i, i), sq(j, j), sq(k, k));
-    let two = |a: Lane, b: Lane, s: f64| lanes(|l| 2.0 * (a[l] + s * b[l]));
-    let (ij, wk, ik, wj, jk, wi) = (sq(i, j), sq(w, k), sq(i, k), sq(w, j), sq(j, k), sq(w, i));
-    [
-        lanes(|l| ww[l] + ii[l] - jj[l] - kk[l]),
-        two(ij, wk, -1.0),
-        two(ik, wj, 1.0),
-        two(ij, wk, 1.0),
-        lanes(|l| ww[l] - ii[l] + jj[l] - kk[l]),
-        two(jk, wi, -1.0),
-        two(ik, wj, -1.0),
-        two(jk, wi, 1.0),
-        lanes(|l| ww[l] - ii[l] - jj[l] + kk[l]),
-    ]
+    inversion::<std::arch::x86_64::__m256d>(blocks, count, x)
 }
 
 /// `F = [x1-x0, x2-x0, x3-x0] [X1-X0, X2-X0, X3-X0]^-1` (row-major) of a block, with the node
 /// positions `x_j + c v_j` (`v` unread when `c == 0`).
 #[inline(always)]
-fn deformation_gradient(
+fn deformation_gradient<V: Simd4>(
     block: &Block,
     x: &[Vector3<f64>],
     c: f64,
     v: &[Vector3<f64>],
-) -> [Lane; 9] {
-    let edges = edge_matrix(block, x, c, v);
-    mat_mul(&edges, &block.inv)
+) -> [V; 9] {
+    let edges: [V; 9] = load9(&edge_matrix(block, x, c, v));
+    mat_mul(&edges, &load9(&block.inv))
 }
 
 /// The edge matrix `E = [x1-x0, x2-x0, x3-x0]` (row-major, `E[3 r + k] = (x_{k+1} - x_0)[r]`)
@@ -332,28 +235,18 @@ fn edge_matrix(block: &Block, x: &[Vector3<f64>], c: f64, v: &[Vector3<f64>]) ->
     edges
 }
 
-/// The determinant of a row-major 3x3 matrix per lane.
 #[inline(always)]
-fn determinant(m: &[Lane; 9]) -> Lane {
-    lanes(|l| {
-        m[0][l] * (m[4][l] * m[8][l] - m[5][l] * m[7][l])
-            - m[1][l] * (m[3][l] * m[8][l] - m[5][l] * m[6][l])
-            + m[2][l] * (m[3][l] * m[7][l] - m[4][l] * m[6][l])
-    })
-}
-
-#[inline(always)]
-fn inversion_portable(blocks: &[Block], count: usize, x: &[Vector3<f64>]) -> InversionStats {
+fn inversion<V: Simd4>(blocks: &[Block], count: usize, x: &[Vector3<f64>]) -> InversionStats {
     let mut stats = InversionStats {
         inverted_elements: 0,
         smallest_volume_ratio: f64::INFINITY,
         most_compressed_element: None,
     };
     for (b, block) in blocks.iter().enumerate() {
-        let ratio = mul(
-            determinant(&edge_matrix(block, x, 0.0, x)),
-            block.inverse_six_volume,
-        );
+        let edges: [V; 9] = load9(&edge_matrix(block, x, 0.0, x));
+        let ratio = determinant(&edges)
+            .mul(V::from_array(block.inverse_six_volume))
+            .to_array();
         for (l, &r) in ratio.iter().enumerate().take(count - b * LANES) {
             if r <= 0.0 {
                 stats.inverted_elements += 1;
@@ -368,7 +261,7 @@ fn inversion_portable(blocks: &[Block], count: usize, x: &[Vector3<f64>]) -> Inv
 }
 
 #[inline(always)]
-fn rotations_portable(
+fn rotations<V: Simd4>(
     blocks: &[Block],
     first: usize,
     x: &[Vector3<f64>],
@@ -381,7 +274,7 @@ fn rotations_portable(
         let base = b * LANES;
         let valid = LANES.min(count - base);
         // The extrapolated warm start, from the element's last two rotations.
-        let mut last: LaneQuaternion = [[1.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]];
+        let mut last: [Lane; 4] = [[1.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]];
         let mut earlier_inverse = last;
         for l in 0..valid {
             let (q, p) = (guesses[base + l], before[base + l]);
@@ -393,10 +286,14 @@ fn rotations_portable(
             }
             before[base + l] = q;
         }
+        let last: LaneQuaternion<V> = array4(|m| V::from_array(last[m]));
+        let earlier_inverse: LaneQuaternion<V> = array4(|m| V::from_array(earlier_inverse[m]));
         let start = quaternion_mul(&quaternion_mul(&last, &earlier_inverse), &last);
-        let f = deformation_gradient(block, x, 0.0, x);
+        let f = deformation_gradient::<V>(block, x, 0.0, x);
         let (q, converged) = newton_polar(&f, start);
         let r = rotation_matrix(&q);
+        let r = array9(|k| r[k].to_array());
+        let q = array4(|m| q[m].to_array());
         for l in 0..valid {
             let e = base + l;
             if converged[l] {
@@ -405,12 +302,14 @@ fn rotations_portable(
                     q[0][l], q[1][l], q[2][l], q[3][l],
                 ));
             } else {
+                let start = array4(|m| start[m].to_array());
                 let mut guess = UnitQuaternion::new_unchecked(Quaternion::new(
                     start[0][l],
                     start[1][l],
                     start[2][l],
                     start[3][l],
                 ));
+                let f = array9(|k| f[k].to_array());
                 let fl = Matrix3::from_fn(|i, j| f[3 * i + j][l]);
                 out[e] = polar_rotation_near(&fl, &mut guess).ok_or_else(|| {
                     NeedlersError::Diverged(format!(
@@ -426,94 +325,8 @@ fn rotations_portable(
     Ok(())
 }
 
-/// The warm-started Newton iteration of [`polar_rotation_near`] on every lane of a block, from
-/// `start`: the final quaternions and which lanes converged (the others go to the scalar routine).
 #[inline(always)]
-fn newton_polar(f: &[Lane; 9], start: LaneQuaternion) -> (LaneQuaternion, [bool; LANES]) {
-    let det = determinant(f);
-    let mut q = start;
-    // Lanes still iterating; the converged ones keep their quaternion.
-    let mut active: [bool; LANES] = std::array::from_fn(|l| det[l] > 0.0);
-    let mut converged = [false; LANES];
-    for _ in 0..LANE_ITERATIONS {
-        if !active.iter().any(|&a| a) {
-            break;
-        }
-        let r = rotation_matrix(&q);
-        let m = mat_mul_transposed(f, &r);
-        let axial = [sub(m[7], m[5]), sub(m[2], m[6]), sub(m[3], m[1])];
-        let trace = add(add(m[0], m[4]), m[8]);
-        // p = sym(m), J = tr(m) I - p; the adjugate solve of J w = axial.
-        let (p00, p11, p22) = (m[0], m[4], m[8]);
-        let p01 = scale(0.5, add(m[1], m[3]));
-        let p02 = scale(0.5, add(m[2], m[6]));
-        let p12 = scale(0.5, add(m[5], m[7]));
-        let (ja, jb, jc) = (sub(trace, p00), sub(trace, p11), sub(trace, p22));
-        let (jd, je, jf) = (scale(-1.0, p01), scale(-1.0, p02), scale(-1.0, p12));
-        let c00 = sub(mul(jb, jc), mul(jf, jf));
-        let c01 = sub(mul(je, jf), mul(jd, jc));
-        let c02 = sub(mul(jd, jf), mul(jb, je));
-        let c11 = sub(mul(ja, jc), mul(je, je));
-        let c12 = sub(mul(jd, je), mul(ja, jf));
-        let c22 = sub(mul(ja, jb), mul(jd, jd));
-        let jdet = add(add(mul(ja, c00), mul(jd, c01)), mul(je, c02));
-        let w = [
-            lanes(|l| {
-                (c00[l] * axial[0][l] + c01[l] * axial[1][l] + c02[l] * axial[2][l]) / jdet[l]
-            }),
-            lanes(|l| {
-                (c01[l] * axial[0][l] + c11[l] * axial[1][l] + c12[l] * axial[2][l]) / jdet[l]
-            }),
-            lanes(|l| {
-                (c02[l] * axial[0][l] + c12[l] * axial[1][l] + c22[l] * axial[2][l]) / jdet[l]
-            }),
-        ];
-        let angle = dot3(w, w).map(f64::sqrt);
-        let half = [
-            [1.0; LANES],
-            scale(0.5, w[0]),
-            scale(0.5, w[1]),
-            scale(0.5, w[2]),
-        ];
-        let stepped = quaternion_mul(&half, &q);
-        let norm = dot3(
-            [stepped[1], stepped[2], stepped[3]],
-            [stepped[1], stepped[2], stepped[3]],
-        );
-        let inverse_norm = lanes(|l| 1.0 / (stepped[0][l] * stepped[0][l] + norm[l]).sqrt());
-        let minor2 = sub(mul(p00, p11), mul(p01, p01));
-        let pdet = determinant(&[p00, p01, p02, p01, p11, p12, p02, p12, p22]);
-        // Lane-wise, without branches (`&` rather than `&&`; a comparison with NaN is false, so a NaN
-        // fails each test, where `is_finite` would move every value to an integer register).
-        let accepted: [bool; LANES] = std::array::from_fn(|l| {
-            active[l]
-                & (jdet[l].abs() < f64::INFINITY)
-                & (jdet[l] != 0.0)
-                & (angle[l] <= WARM_MAX_UPDATE_RAD)
-        });
-        for (qm, sm) in q.iter_mut().zip(&stepped) {
-            *qm = lanes(|l| {
-                if accepted[l] {
-                    sm[l] * inverse_norm[l]
-                } else {
-                    qm[l]
-                }
-            });
-        }
-        // Sylvester's criterion on sym(F R^T): a stationary point half a turn away is a saddle,
-        // not the polar rotation, and the scalar routine's SVD decides.
-        let finished: [bool; LANES] =
-            std::array::from_fn(|l| accepted[l] & (angle[l] < WARM_TOLERANCE_RAD));
-        let positive: [bool; LANES] =
-            std::array::from_fn(|l| (p00[l] > 0.0) & (minor2[l] > 0.0) & (pdet[l] > 0.0));
-        converged = std::array::from_fn(|l| converged[l] | (finished[l] & positive[l]));
-        active = std::array::from_fn(|l| accepted[l] & !finished[l]);
-    }
-    (q, converged)
-}
-
-#[inline(always)]
-fn forces_portable(
+fn forces<V: Simd4>(
     blocks: &[Block],
     rotations: &[Matrix3<f64>],
     x: &[Vector3<f64>],
@@ -522,6 +335,7 @@ fn forces_portable(
     out: &mut [Vector3<f64>],
 ) {
     let count = rotations.len();
+    let one = V::splat(1.0);
     for (b, block) in blocks.iter().enumerate() {
         let base = b * LANES;
         let valid = LANES.min(count - base);
@@ -532,32 +346,36 @@ fn forces_portable(
                 rk[l] = rot[(k / 3, k % 3)];
             }
         }
-        let f = deformation_gradient(block, x, c, v);
+        let r: [V; 9] = load9(&r);
+        let f = deformation_gradient::<V>(block, x, c, v);
         // The local displacement gradient G = R^T F - I and the stress
         // sigma = lambda tr(G) I + mu (G + G^T), turned back: R V sigma.
         let mut g = transposed_mul(&r, &f);
         for d in [0, 4, 8] {
-            g[d] = lanes(|l| g[d][l] - 1.0);
+            g[d] = g[d].sub(one);
         }
-        let [lv, mv] = block.lame;
-        let t = mul(lv, add(add(g[0], g[4]), g[8]));
-        let stress: [Lane; 9] = std::array::from_fn(|k| {
-            let (i, j) = (k / 3, k % 3);
-            let s = mul(mv, add(g[k], g[3 * j + i]));
-            if i == j {
-                add(s, t)
-            } else {
-                s
+        let (lv, mv) = (V::from_array(block.lame[0]), V::from_array(block.lame[1]));
+        let t = lv.mul(g[0].add(g[4]).add(g[8]));
+        let mut stress = [t; 9];
+        for i in 0..3 {
+            for j in 0..3 {
+                let s = mv.mul(g[3 * i + j].add(g[3 * j + i]));
+                stress[3 * i + j] = if i == j { s.add(t) } else { s };
             }
-        });
+        }
         let rs = mat_mul(&r, &stress);
         // Node i >= 1 gets -rs b_i (b_i the row i - 1 of the rest edge inverse); node 0 the
-        // opposite of their sum, since b_0 = -(b_1 + b_2 + b_3).
-        let inv = &block.inv;
-        let force: [[Lane; 3]; 3] = std::array::from_fn(|i| {
+        // opposite of their sum, since b_0 = -(b_1 + b_2 + b_3). Loops, not closures: a closure
+        // is compiled apart, without AVX2.
+        let inv: [V; 9] = load9(&block.inv);
+        let mut force = [[[0.0; LANES]; 3]; 3];
+        for i in 0..3 {
             let bi = [inv[3 * i], inv[3 * i + 1], inv[3 * i + 2]];
-            std::array::from_fn(|row| dot3([rs[3 * row], rs[3 * row + 1], rs[3 * row + 2]], bi))
-        });
+            for row in 0..3 {
+                force[i][row] =
+                    kernels::dot3([rs[3 * row], rs[3 * row + 1], rs[3 * row + 2]], bi).to_array();
+            }
+        }
         for l in 0..valid {
             let fi = |i: usize| Vector3::new(force[i][0][l], force[i][1][l], force[i][2][l]);
             let (f1, f2, f3) = (fi(0), fi(1), fi(2));
@@ -649,12 +467,12 @@ mod tests {
         .unwrap();
         // The first block: a far guess (identity: the SVD decides), two near ones that the
         // lanes finish, and the inverted element (the SVD again).
-        let start = quaternion_mul(
-            &std::array::from_fn(|m| lanes(|l| guesses[l].coords[(m + 3) % 4])),
+        let start: LaneQuaternion<Lane> = quaternion_mul(
+            &std::array::from_fn(|m| std::array::from_fn(|l| guesses[l].coords[(m + 3) % 4])),
             &[[1.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]],
         );
         let block = &lanes_of.blocks[0];
-        let (_, converged) = newton_polar(&deformation_gradient(block, &x, 0.0, &x), start);
+        let (_, converged) = newton_polar(&deformation_gradient::<Lane>(block, &x, 0.0, &x), start);
         assert_eq!(converged, [false, true, true, false]);
         // The dispatched pass (AVX2 where the CPU has it) and the portable one.
         for dispatched in [true, false] {
@@ -663,7 +481,7 @@ mod tests {
             if dispatched {
                 lanes_of.step_rotations(0, &x, &mut r, &mut g, &mut b)
             } else {
-                rotations_portable(&lanes_of.blocks, 0, &x, &mut r, &mut g, &mut b)
+                rotations::<Lane>(&lanes_of.blocks, 0, &x, &mut r, &mut g, &mut b)
             }
             .unwrap();
             for e in 0..n {
@@ -684,7 +502,7 @@ mod tests {
                 if dispatched {
                     lanes_of.add_forces(0, &r, &x, c, &v, &mut f);
                 } else {
-                    forces_portable(&lanes_of.blocks, &r, &x, c, &v, &mut f);
+                    forces::<Lane>(&lanes_of.blocks, &r, &x, c, &v, &mut f);
                 }
                 let largest = scalar.iter().map(|f| f.amax()).fold(0.0, f64::max);
                 assert!(
@@ -729,7 +547,7 @@ mod tests {
             let lane = if dispatched {
                 lanes_of.inversion(0, elements.len(), &x)
             } else {
-                inversion_portable(&lanes_of.blocks, elements.len(), &x)
+                inversion::<Lane>(&lanes_of.blocks, elements.len(), &x)
             };
             assert_eq!(lane.inverted_elements, scalar.inverted_elements);
             assert_eq!(lane.most_compressed_element, scalar.most_compressed_element);
