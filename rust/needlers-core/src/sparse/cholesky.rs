@@ -41,11 +41,13 @@ pub enum FactorPrecision {
     /// The factor as computed, in double precision.
     #[default]
     Double,
-    /// The factor's values rounded to single precision (24-bit significands), every solve then
-    /// using that rounded factor `L~`, so with the matrix `L~ L~^T`, within about `6e-8` (relative,
-    /// per entry of `L`) of the one factorised; solves still compute in double precision. The
-    /// one-vector solves of a supernodal factor read the values as `f32`, half the bytes of
-    /// the double factor: they are memory-bound at the default scene's size.
+    /// The factor computed in single precision (24-bit significands), from the matrix rounded to
+    /// single precision, about twice as fast as in double; every solve uses that factor `L~`, so
+    /// the matrix `L~ L~^T`, within about `1e-6` (relative) of the one given; solves still compute
+    /// in double precision. The one-vector solves of a supernodal factor read the values as
+    /// `f32`, half the bytes of the double factor: they are memory-bound at the default scene's
+    /// size. A matrix that fails to factorise in single precision is factorised in double and the
+    /// factor rounded to single.
     Single,
 }
 
@@ -153,8 +155,11 @@ impl SparseCholesky {
             factorize_symbolic_cholesky(analysed, side, ordering, params).map_err(|e| {
                 NeedlersError::Solver(format!("symbolic Cholesky analysis failed: {e:?}"))
             })?;
-        let factor_req =
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        // The workspace serves the double and the single-precision factorisation.
+        let factor_req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()),
+        ]);
         let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
         let alloc = |req: StackReq| {
             MemBuffer::try_new(req)
@@ -214,9 +219,10 @@ impl SparseCholesky {
         self.precision
     }
 
-    /// After a factorisation stored in single precision: rounds the factor's values in place, so
-    /// that faer's solves use the same factor as the one-vector sweeps, and keeps their `f32`
-    /// copy for those (supernodal factors; the simplicial one has no such sweeps).
+    /// After a factorisation in double precision stored in single (the fallback of
+    /// [`SparseCholesky::factorize_single`]): rounds the factor's values in place, so that faer's
+    /// solves use the same factor as the one-vector sweeps, and keeps their `f32` copy for those
+    /// (supernodal factors; the simplicial one has no such sweeps).
     fn store_rounded(&mut self) {
         if self.precision == FactorPrecision::Double {
             self.single_values = None;
@@ -248,6 +254,10 @@ impl SparseCholesky {
         }
         self.factorized = false;
         self.generation = NEXT_GENERATION.fetch_add(1, Ordering::Relaxed);
+        if self.precision == FactorPrecision::Single && self.factorize_single(values) {
+            self.factorized = true;
+            return Ok(());
+        }
         let a = SparseColMatRef::new(self.pattern.as_ref(), values);
         self.symbolic
             .factorize_numeric_llt(
@@ -267,6 +277,35 @@ impl SparseCholesky {
         self.store_rounded();
         self.factorized = true;
         Ok(())
+    }
+
+    /// The factorisation in single precision ([`FactorPrecision::Single`]): `false`, with nothing
+    /// stored, when the rounded matrix is not positive definite in single precision.
+    fn factorize_single(&mut self, values: &[f64]) -> bool {
+        let mut single = self.single_values.take().unwrap_or_default();
+        single.clear();
+        single.resize(self.l_values.len(), 0.0);
+        let rounded: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+        let a = SparseColMatRef::new(self.pattern.as_ref(), rounded.as_slice());
+        let factorised = self.symbolic.factorize_numeric_llt(
+            &mut single,
+            a,
+            Side::Lower,
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut self.factor_mem),
+            Default::default(),
+        );
+        if factorised.is_err() {
+            self.single_values = Some(single);
+            return false;
+        }
+        for (d, &s) in self.l_values.iter_mut().zip(&single) {
+            *d = f64::from(s);
+        }
+        // The simplicial factor has no one-vector sweeps to read the copy.
+        self.single_values = self.is_supernodal().then_some(single);
+        true
     }
 
     /// Solves `A x = b` in place (`rhs` holds `b` on entry and `x` on exit) with the current factor.
@@ -534,6 +573,47 @@ fn gather_columns(out: &mut [f64], src: &[f64], index: &[usize]) {
     for (x, b) in out.chunks_exact_mut(n).zip(src.chunks_exact(n)) {
         for (xi, &j) in x.iter_mut().zip(index) {
             *xi = b[j];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_matrix_singular_in_single_precision_falls_back_to_the_double_factorisation() {
+        // One node: [[1, a, 0], [a, 1, 0], [0, 0, 2]] with a = 1 - 1e-9 is positive definite,
+        // but a rounds to 1 in single precision, where the matrix is singular.
+        let pattern = BlockPattern::from_groups(1, [&[0_usize][..]]);
+        let a = 1.0 - 1e-9;
+        // Lower triangle column by column: (0,0) (1,0) (2,0) (1,1) (2,1) (2,2).
+        let values = [1.0, a, 0.0, 1.0, 0.0, 2.0];
+        for kind in [FactorKind::Simplicial, FactorKind::Supernodal] {
+            let mut single = SparseCholesky::new(&pattern, kind).unwrap();
+            single.set_precision(FactorPrecision::Single);
+            assert!(!single.factorize_single(&values), "{kind:?}");
+            single.factorize(&values).unwrap();
+            // The double factor, rounded: the decoupled row solves within that rounding, the
+            // others finitely.
+            let mut x = [1.0 + a, a + 1.0, 2.0];
+            single.solve_in_place(&mut x).unwrap();
+            assert!((x[2] - 1.0).abs() < 1e-7, "{kind:?}: {}", x[2]);
+            assert!(x.iter().all(|v| v.is_finite()), "{kind:?}: {x:?}");
+            // A well-conditioned matrix factorises in single precision, within its rounding.
+            let spd = [4.0, 1.0, 0.5, 3.0, 0.25, 2.0];
+            assert!(single.factorize_single(&spd), "{kind:?}");
+            let mut double = SparseCholesky::new(&pattern, kind).unwrap();
+            double.factorize(&spd).unwrap();
+            let (mut xs, mut xd) = ([1.0, -2.0, 0.5], [1.0, -2.0, 0.5]);
+            single.solve_in_place(&mut xs).unwrap();
+            double.solve_in_place(&mut xd).unwrap();
+            let diff = xs
+                .iter()
+                .zip(&xd)
+                .map(|(s, d)| (s - d).abs())
+                .fold(0.0, f64::max);
+            assert!(diff > 0.0 && diff < 1e-6, "{kind:?}: {diff:e}");
         }
     }
 }

@@ -167,8 +167,9 @@ impl Tissue {
     /// Sets when the dynamic step refactorises its matrix (default: every step), and the
     /// precision its factor is stored in with it: a kept factorisation
     /// ([`TangentRefresh::WhenRotated`]) is already a tangent of older rotations, so it is stored in
-    /// single precision ([`FactorPrecision::Single`], a relative perturbation of about `6e-8`
-    /// against the lag's up to the tolerance's angle); the exact every-step solver stays in double.
+    /// single precision ([`FactorPrecision::Single`]: computed in single precision, a relative
+    /// perturbation of about `1e-6` against the lag's up to the tolerance's angle); the exact
+    /// every-step solver stays in double.
     /// [`Tissue::set_factor_precision`] afterwards overrides the precision.
     pub fn set_tangent_refresh(&mut self, refresh: TangentRefresh) -> Result<()> {
         if let TangentRefresh::WhenRotated { max_rotation_rad } = refresh {

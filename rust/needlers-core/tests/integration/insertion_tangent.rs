@@ -76,7 +76,8 @@ fn lagged_tangent_follows_the_exact_solver_within_10_um() {
 }
 
 /// Tip-position agreement required between the kept factor in single and in double precision (m):
-/// the rounding perturbs the kept matrix by about 6e-8 (relative), far less than the lag does.
+/// the single-precision factorisation perturbs the kept matrix by about 1e-6 (relative), far less
+/// than the lag does.
 const PRECISION_TOLERANCE_M: f64 = 1e-9;
 
 #[test]

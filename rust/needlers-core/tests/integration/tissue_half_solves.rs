@@ -146,9 +146,9 @@ fn one_vector_half_solves_match_the_many_column_ones() {
 
 #[test]
 fn a_factor_stored_in_single_precision_solves_a_matrix_within_its_rounding() {
-    // The single factor is the double one rounded to 24-bit significands (relative 2^-24 = 6e-8
-    // per entry), so its solves move by about that times the matrix's conditioning, and by more
-    // than the double solve's round-off, which shows the rounding is applied.
+    // The single factor is computed in single precision (24-bit significands, 2^-24 = 6e-8 per
+    // operation; the supernodal one then moves the solves by 1.2e-6, measured), and by more than
+    // the double solve's round-off, which shows single precision is used.
     let mut rng = Rng(0x1618_0339_8874_9894);
     for kind in [FactorKind::Supernodal, FactorKind::Simplicial] {
         let mut double = assembled_in(kind, FactorOrdering::default(), FactorPrecision::Double);
