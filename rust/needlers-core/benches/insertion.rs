@@ -11,9 +11,10 @@
 //! runs only those cases.
 //!
 //! Each case runs six times: with the default solver (the tissue's factorisation kept while
-//! element rotations stay within `simulation.tangent_max_rotation_rad`, stored in single precision,
+//! element rotations stay within `simulation.tangent_max_rotation_rad`, computed and stored in single
+//! precision,
 //! and the tissue's responses at the constraint points kept with it; key `default`), with the same
-//! factorisation stored in double precision (`double-factor`), with the point responses solved
+//! factorisation computed and stored in double precision (`double-factor`), with the point responses solved
 //! again every step (the solver before they were kept; `responses-every-step`), with the
 //! straightforward refactor-every-step solver (`tangent_max_rotation_rad = 0`, double precision;
 //! `refactor-every-step`), with the default solver whose tissue element passes use two threads (an
