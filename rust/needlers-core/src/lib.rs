@@ -6,6 +6,7 @@
 pub mod constraints;
 pub mod control;
 mod cpu;
+mod dot;
 pub mod error;
 pub mod insertion;
 pub mod mesh;

@@ -6,6 +6,8 @@
 //! forces blown up by round-off. Callers that need every row (the direct solve) refuse a
 //! factorisation that dropped one.
 
+use crate::dot::dot;
+
 /// Pivot fraction below which the active set and the sensitivities drop a row as redundant.
 pub(crate) const REDUNDANT_PIVOT: f64 = 1e-10;
 
@@ -93,26 +95,6 @@ fn factor_portable(a: &mut [f64], k: usize, pivot_fraction: f64, dropped: &mut V
         }
     }
     true
-}
-
-/// `sum_p a_p b_p` with four partial sums.
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    const LANES: usize = 4;
-    let mut acc = [0.0; LANES];
-    let (a_chunks, b_chunks) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let tail: f64 = a_chunks
-        .remainder()
-        .iter()
-        .zip(b_chunks.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (a, b) in a_chunks.zip(b_chunks) {
-        for m in 0..LANES {
-            acc[m] += a[m] * b[m];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The substitution half of [`cholesky_solve`] with the factor `l` of [`cholesky_factor_with`]:

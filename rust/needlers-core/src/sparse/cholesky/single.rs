@@ -15,8 +15,10 @@
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
+use crate::dot::dot;
+
 /// A stored factor value, read as `f64`.
-pub(super) trait Stored: Copy {
+pub(super) trait Stored: Copy + Into<f64> {
     fn get(self) -> f64;
 }
 
@@ -143,24 +145,4 @@ fn backward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f
             top[j] = (top[j] - below) / c[j].get();
         }
     }
-}
-
-/// `sum_i a_i b_i` with eight partial sums.
-#[inline(always)]
-fn dot<V: Stored>(a: &[V], b: &[f64]) -> f64 {
-    const LANES: usize = 8;
-    let mut acc = [0.0; LANES];
-    let (a_chunks, b_chunks) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let tail: f64 = a_chunks
-        .remainder()
-        .iter()
-        .zip(b_chunks.remainder())
-        .map(|(a, b)| a.get() * b)
-        .sum();
-    for (a, b) in a_chunks.zip(b_chunks) {
-        for k in 0..LANES {
-            acc[k] += a[k].get() * b[k];
-        }
-    }
-    acc.iter().sum::<f64>() + tail
 }
