@@ -77,9 +77,11 @@ pub struct SparseCholesky {
     single_tmp: Vec<f64>,
     /// How the next factorisation is stored.
     precision: FactorPrecision,
-    /// The supernodal factor's values in single precision, read by the one-vector solves, when
-    /// the current factor is stored rounded ([`FactorPrecision::Single`]).
-    single_values: Option<Vec<f32>>,
+    /// The supernodal factor's values packed for the one-vector solves, in the precision the
+    /// current factor is stored in.
+    sweep: Sweep,
+    /// The single-precision factorisation's values in faer's layout (reused buffer).
+    single_scratch: Vec<f32>,
     factorized: bool,
     /// Identifies the current factor among every factorisation of the process (see
     /// [`SparseCholesky::generation`]).
@@ -175,7 +177,8 @@ impl SparseCholesky {
             gram_work: gram::GramWork::default(),
             single_tmp: Vec::new(),
             precision: FactorPrecision::Double,
-            single_values: None,
+            sweep: Sweep::None,
+            single_scratch: Vec::new(),
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -219,26 +222,30 @@ impl SparseCholesky {
         self.precision
     }
 
-    /// After a factorisation in double precision stored in single (the fallback of
-    /// [`SparseCholesky::factorize_single`]): rounds the factor's values in place, so that faer's
-    /// solves use the same factor as the one-vector sweeps, and keeps their `f32` copy for those
+    /// After a factorisation in double precision: stored in single (the fallback of
+    /// [`SparseCholesky::factorize_single`]), rounds the factor's values in place, so that faer's
+    /// solves use the same factor as the one-vector sweeps; then packs the values for those
     /// (supernodal factors; the simplicial one has no such sweeps).
-    fn store_rounded(&mut self) {
-        if self.precision == FactorPrecision::Double {
-            self.single_values = None;
+    fn store_double(&mut self) {
+        let SymbolicCholeskyRaw::Supernodal(symbolic) = self.symbolic.raw() else {
+            self.sweep = Sweep::None;
             return;
-        }
-        for v in self.l_values.iter_mut() {
-            *v = f64::from(*v as f32);
-        }
-        self.single_values = if self.is_supernodal() {
-            let mut values = self.single_values.take().unwrap_or_default();
-            values.clear();
-            values.extend(self.l_values.iter().map(|&v| v as f32));
-            Some(values)
-        } else {
-            None
         };
+        match self.precision {
+            FactorPrecision::Double => {
+                let mut packed = self.sweep.take_double();
+                packed.pack_from(symbolic, &self.l_values, |v| v);
+                self.sweep = Sweep::Double(packed);
+            }
+            FactorPrecision::Single => {
+                for v in self.l_values.iter_mut() {
+                    *v = f64::from(*v as f32);
+                }
+                let mut packed = self.sweep.take_single();
+                packed.pack_from(symbolic, &self.l_values, |v| v as f32);
+                self.sweep = Sweep::Single(packed);
+            }
+        }
     }
 
     /// Numeric factorisation of the matrix whose lower triangle, in the pattern's slot order, is
@@ -274,7 +281,7 @@ impl SparseCholesky {
                     "sparse Cholesky factorisation failed ({e:?}): the matrix is not positive definite"
                 ))
             })?;
-        self.store_rounded();
+        self.store_double();
         self.factorized = true;
         Ok(())
     }
@@ -282,7 +289,7 @@ impl SparseCholesky {
     /// The factorisation in single precision ([`FactorPrecision::Single`]): `false`, with nothing
     /// stored, when the rounded matrix is not positive definite in single precision.
     fn factorize_single(&mut self, values: &[f64]) -> bool {
-        let mut single = self.single_values.take().unwrap_or_default();
+        let mut single = std::mem::take(&mut self.single_scratch);
         single.clear();
         single.resize(self.l_values.len(), 0.0);
         let rounded: Vec<f32> = values.iter().map(|&v| v as f32).collect();
@@ -297,14 +304,22 @@ impl SparseCholesky {
             Default::default(),
         );
         if factorised.is_err() {
-            self.single_values = Some(single);
+            self.single_scratch = single;
             return false;
         }
         for (d, &s) in self.l_values.iter_mut().zip(&single) {
             *d = f64::from(s);
         }
         // The simplicial factor has no one-vector sweeps to read the copy.
-        self.single_values = self.is_supernodal().then_some(single);
+        self.sweep = match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(symbolic) => {
+                let mut packed = self.sweep.take_single();
+                packed.pack_from(symbolic, &single, |v| v);
+                Sweep::Single(packed)
+            }
+            SymbolicCholeskyRaw::Simplicial(_) => Sweep::None,
+        };
+        self.single_scratch = single;
         true
     }
 
@@ -436,12 +451,14 @@ impl SparseCholesky {
         let n = self.dim();
         if let (SymbolicCholeskyRaw::Supernodal(symbolic), 1) = (self.symbolic.raw(), columns) {
             let tmp = &mut self.single_tmp;
-            match &self.single_values {
-                Some(values) => single::forward(single::Factor { symbolic, values }, x, tmp),
-                None => {
-                    let values = &self.l_values;
-                    single::forward(single::Factor { symbolic, values }, x, tmp)
+            match &self.sweep {
+                Sweep::Single(packed) => {
+                    single::forward(single::Factor { symbolic, packed }, x, tmp)
                 }
+                Sweep::Double(packed) => {
+                    single::forward(single::Factor { symbolic, packed }, x, tmp)
+                }
+                Sweep::None => return Err(unpacked()),
             }
             return Ok(());
         }
@@ -477,12 +494,14 @@ impl SparseCholesky {
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(symbolic) => {
                 let tmp = &mut self.single_tmp;
-                match &self.single_values {
-                    Some(values) => single::backward(single::Factor { symbolic, values }, x, tmp),
-                    None => {
-                        let values = &self.l_values;
-                        single::backward(single::Factor { symbolic, values }, x, tmp)
+                match &self.sweep {
+                    Sweep::Single(packed) => {
+                        single::backward(single::Factor { symbolic, packed }, x, tmp)
                     }
+                    Sweep::Double(packed) => {
+                        single::backward(single::Factor { symbolic, packed }, x, tmp)
+                    }
+                    Sweep::None => return Err(unpacked()),
                 }
             }
             SymbolicCholeskyRaw::Simplicial(symbolic) => {
@@ -503,6 +522,39 @@ impl SparseCholesky {
         }
         Ok(())
     }
+}
+
+/// The one-vector sweeps' copy of a supernodal factor, in its storage precision.
+#[derive(Debug, Default)]
+enum Sweep {
+    /// No supernodal factor yet (or a simplicial one).
+    #[default]
+    None,
+    Single(single::Packed<f32>),
+    Double(single::Packed<f64>),
+}
+
+impl Sweep {
+    /// The single-precision copy's storage, for reuse (empty if the copy is not single).
+    fn take_single(&mut self) -> single::Packed<f32> {
+        match std::mem::take(self) {
+            Sweep::Single(packed) => packed,
+            _ => single::Packed::default(),
+        }
+    }
+
+    /// The double-precision copy's storage, for reuse (empty if the copy is not double).
+    fn take_double(&mut self) -> single::Packed<f64> {
+        match std::mem::take(self) {
+            Sweep::Double(packed) => packed,
+            _ => single::Packed::default(),
+        }
+    }
+}
+
+/// A one-vector sweep before any factorisation.
+fn unpacked() -> NeedlersError {
+    NeedlersError::Solver("a one-vector solve needs a factorisation first".into())
 }
 
 /// The inverse of the permutation `fwd` of `0..n`, or an error naming what is wrong with it.

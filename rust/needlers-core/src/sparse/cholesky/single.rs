@@ -1,6 +1,6 @@
-//! One right-hand side through a supernodal factor, `L x = b` and `L^T x = y`, as sweeps over each
-//! supernode's dense column-major block, reading the factor's values as stored (`f64`, or `f32`
-//! for a factor kept in single precision) and computing in `f64`.
+//! One right-hand side through a supernodal factor, `L x = b` and `L^T x = y`, as sweeps over a
+//! packed copy of the factor ([`Packed`]: `f64`, or `f32` for a factor kept in single precision),
+//! computing in `f64`.
 //!
 //! faer's supernodal solves serve any number of right-hand sides through its general triangular
 //! solve and matrix-product kernels, whose set-up per supernode weighs on one vector over the small
@@ -9,13 +9,24 @@
 //! dot products with eight partial sums (so they vectorise), first those of the rows below each
 //! supernode's triangle, which are independent and so run in memory order, then the triangle's,
 //! last column first (with a cold cache this order measured 10-25 % faster than one pass from the
-//! last column). Both halves are memory-bound at the default scene's size, so their time follows
-//! the bytes of the stored factor.
+//! last column). Both halves stream the whole factor from memory once, so their time follows its
+//! bytes: the copy keeps only each column's entries from the diagonal down (faer's layout also
+//! stores the diagonal blocks' upper triangles, 18 % of the default scene's factor), and the
+//! sweeps prefetch [`PREFETCH_BYTES`] ahead of their reads.
 //! Compiled a second time for AVX2 and FMA, chosen at run time (the wheel's baseline is SSE2).
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
 use crate::dot::dot;
+
+/// How far ahead of its reads a sweep prefetches the factor (bytes). Without it the sweeps kept
+/// too few lines in flight over the many small supernodes: with the factor out of cache, 4 KiB
+/// ahead made the forward half 5-10 % and the backward half 10-20 % faster (isolated sweeps on the
+/// default scene, alternating runs); 8 KiB measured the same, 1 KiB less.
+const PREFETCH_BYTES: usize = 4096;
+
+/// Cache line (bytes): one prefetch per line.
+const LINE_BYTES: usize = 64;
 
 /// A stored factor value, read as `f64`.
 pub(super) trait Stored: Copy + Into<f64> {
@@ -36,34 +47,77 @@ impl Stored for f32 {
     }
 }
 
-/// A supernodal factor: faer's symbolic structure and values in its layout.
+/// The values of a supernodal factor, packed for the sweeps: supernode after supernode, each
+/// column `j` of a supernode of `size` columns and `below` rows under its diagonal block holds its
+/// `size - j` entries from the diagonal down in the block, then its `below` entries under it.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Packed<V> {
+    values: Vec<V>,
+    /// Start of each supernode's columns in `values`, and the end of the last.
+    starts: Vec<usize>,
+}
+
+impl<V: Copy> Packed<V> {
+    /// Packs the values of the factor `symbolic` in faer's layout (each supernode a dense
+    /// column-major block of `size + below` rows), converting each with `convert`; reuses the
+    /// storage.
+    pub(super) fn pack_from<W: Copy>(
+        &mut self,
+        symbolic: &SymbolicSupernodalCholesky<usize>,
+        faer_values: &[W],
+        convert: impl Fn(W) -> V,
+    ) {
+        self.values.clear();
+        self.starts.clear();
+        let val = symbolic.col_ptr_for_val();
+        for s in 0..symbolic.n_supernodes() {
+            self.starts.push(self.values.len());
+            let size = symbolic.supernode_end()[s] - symbolic.supernode_begin()[s];
+            let block = &faer_values[val[s]..val[s + 1]];
+            let rows = block.len() / size.max(1);
+            for (j, column) in block.chunks_exact(rows).enumerate() {
+                self.values.extend(column[j..].iter().map(|&v| convert(v)));
+            }
+        }
+        self.starts.push(self.values.len());
+    }
+}
+
+/// A packed factor with its structure.
 #[derive(Clone, Copy)]
 pub(super) struct Factor<'a, V> {
     pub symbolic: &'a SymbolicSupernodalCholesky<usize>,
-    pub values: &'a [V],
+    pub packed: &'a Packed<V>,
 }
 
-/// One supernode: its first column, its rows below the diagonal block, and its block
-/// (`rows = size + pattern.len()` by `size`, column-major).
+/// One supernode: its first column, its rows below the diagonal block, and its packed columns.
 struct Supernode<'a, V> {
     start: usize,
     size: usize,
     pattern: &'a [usize],
-    block: &'a [V],
+    columns: &'a [V],
+}
+
+impl<'a, V> Supernode<'a, V> {
+    /// Column `j`'s entries from the diagonal down and where the next column starts, given
+    /// where column `j` starts.
+    #[inline(always)]
+    fn column(&self, j: usize, at: usize) -> (&'a [V], usize) {
+        let len = self.size - j + self.pattern.len();
+        (&self.columns[at..at + len], at + len)
+    }
 }
 
 impl<'a, V> Factor<'a, V> {
     fn supernode(&self, s: usize) -> Supernode<'a, V> {
         let sym = self.symbolic;
         let start = sym.supernode_begin()[s];
-        let size = sym.supernode_end()[s] - start;
-        let pattern = sym.supernode(s).pattern();
-        let val = sym.col_ptr_for_val();
+        let starts = &self.packed.starts;
         Supernode {
             start,
-            size,
-            pattern,
-            block: &self.values[val[s]..val[s + 1]],
+            size: sym.supernode_end()[s] - start,
+            pattern: sym.supernode(s).pattern(),
+            columns: &self.packed.values[starts[s]..starts[s + 1]],
         }
     }
 }
@@ -104,18 +158,23 @@ unsafe fn backward_avx2<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Ve
 fn forward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f64>) {
     for s in 0..l.symbolic.n_supernodes() {
         let sn = l.supernode(s);
-        let rows = sn.size + sn.pattern.len();
+        let size = sn.size;
         tmp.clear();
         tmp.resize(sn.pattern.len(), 0.0);
-        let top = &mut x[sn.start..sn.start + sn.size];
-        for j in 0..sn.size {
-            let col = &sn.block[j * rows..(j + 1) * rows];
-            let xj = top[j] / col[j].get();
+        let top = &mut x[sn.start..sn.start + size];
+        let mut at = 0;
+        for j in 0..size {
+            let (col, next) = sn.column(j, at);
+            at = next;
+            // The sweep reads the packed values in memory order.
+            prefetch_lines(col, PREFETCH_BYTES);
+            let xj = top[j] / col[0].get();
             top[j] = xj;
-            for (xi, l) in top[j + 1..].iter_mut().zip(&col[j + 1..sn.size]) {
+            let (triangle, below) = col[1..].split_at(size - j - 1);
+            for (xi, l) in top[j + 1..].iter_mut().zip(triangle) {
                 *xi -= l.get() * xj;
             }
-            for (t, l) in tmp.iter_mut().zip(&col[sn.size..]) {
+            for (t, l) in tmp.iter_mut().zip(below) {
                 *t += l.get() * xj;
             }
         }
@@ -127,22 +186,119 @@ fn forward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f6
 
 #[inline(always)]
 fn backward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f64>) {
+    let mut ahead = Ahead::new(l);
     for s in (0..l.symbolic.n_supernodes()).rev() {
         let sn = l.supernode(s);
-        let rows = sn.size + sn.pattern.len();
+        let size = sn.size;
         tmp.clear();
         tmp.extend(sn.pattern.iter().map(|&row| x[row]));
-        let top = &mut x[sn.start..sn.start + sn.size];
+        let top = &mut x[sn.start..sn.start + size];
         // The rows below the diagonal block first, `top -= B^T tmp`: every column's dot product
         // is independent, so they run in memory order.
-        for (j, c) in sn.block.chunks_exact(rows).enumerate() {
-            top[j] -= dot(&c[sn.size..], tmp);
+        let mut at = 0;
+        for (j, t) in top.iter_mut().enumerate() {
+            let (col, next) = sn.column(j, at);
+            ahead.advance(col.len());
+            *t -= dot(&col[size - j..], tmp);
+            at = next;
         }
         // Then the triangle, last column first.
-        for j in (0..sn.size).rev() {
-            let c = &sn.block[j * rows..(j + 1) * rows];
-            let below = dot(&c[j + 1..sn.size], &top[j + 1..]);
-            top[j] = (top[j] - below) / c[j].get();
+        for j in (0..size).rev() {
+            at -= size - j + sn.pattern.len();
+            let (col, _) = sn.column(j, at);
+            let below = dot(&col[1..size - j], &top[j + 1..]);
+            top[j] = (top[j] - below) / col[0].get();
         }
+    }
+}
+
+/// The backward sweep's prefetch cursor, [`PREFETCH_BYTES`] ahead of its reads: that sweep reads
+/// the supernodes last first, each in memory order, so the stream it prefetches runs down the
+/// supernodes.
+struct Ahead<'a, V> {
+    packed: &'a Packed<V>,
+    /// The supernode the cursor is in, `None` past the first; the offset (values) within it.
+    supernode: Option<usize>,
+    offset: usize,
+}
+
+impl<'a, V> Ahead<'a, V> {
+    fn new(l: Factor<'a, V>) -> Ahead<'a, V> {
+        let mut ahead = Ahead {
+            packed: l.packed,
+            supernode: l.symbolic.n_supernodes().checked_sub(1),
+            offset: 0,
+        };
+        ahead.advance(PREFETCH_BYTES / std::mem::size_of::<V>().max(1));
+        ahead
+    }
+
+    /// Moves the cursor `count` values along the sweep's stream, prefetching what it passes.
+    #[inline(always)]
+    fn advance(&mut self, mut count: usize) {
+        let starts = &self.packed.starts;
+        while let (Some(s), true) = (self.supernode, count > 0) {
+            let (begin, end) = (starts[s] + self.offset, starts[s + 1]);
+            let take = count.min(end - begin);
+            prefetch_lines(&self.packed.values[begin..begin + take], 0);
+            count -= take;
+            self.offset += take;
+            if begin + take == end {
+                self.supernode = s.checked_sub(1);
+                self.offset = 0;
+            }
+        }
+    }
+}
+
+/// Prefetches the lines of the bytes of `values` moved `distance` bytes on (past their end when
+/// `distance > 0`: a hint, never a read).
+#[inline(always)]
+fn prefetch_lines<V>(values: &[V], distance: usize) {
+    let start = values.as_ptr().cast::<u8>().wrapping_add(distance);
+    let bytes = std::mem::size_of_val(values);
+    let mut offset = 0;
+    while offset < bytes {
+        prefetch(start.wrapping_add(offset));
+        offset += LINE_BYTES;
+    }
+}
+
+#[inline(always)]
+fn prefetch(address: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch only hints at the cache; it does not access memory and never faults,
+    // whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(address.cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = address;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_columns_start_at_their_diagonal() {
+        // The sweeps against faer's solves are the integration tests (`tissue_half_solves.rs`);
+        // this is the packed layout's column arithmetic: a supernode of 3 columns with 2 rows
+        // below holds 5, 4 and 3 values.
+        let pattern = [7, 9];
+        let values: Vec<f64> = (0..(3 + 2) + (2 + 2) + (1 + 2)).map(f64::from).collect();
+        let sn = Supernode {
+            start: 0,
+            size: 3,
+            pattern: &pattern,
+            columns: &values,
+        };
+        let (c0, at) = sn.column(0, 0);
+        let (c1, at) = sn.column(1, at);
+        let (c2, end) = sn.column(2, at);
+        assert_eq!(c0, &[0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(c1, &[5.0, 6.0, 7.0, 8.0]);
+        assert_eq!(c2, &[9.0, 10.0, 11.0]);
+        assert_eq!(end, values.len());
     }
 }
