@@ -3,7 +3,10 @@
 //! evaluation's 10 mm sine), on the packaged `uniform-10mm` scene (the former default's uniform
 //! 10 mm foam) and on a finer uniform foam, and every stage of every step is timed.
 //! Prints medians and interquartile ranges per stage (ms) and writes them as JSON when
-//! `NEEDLERS_BENCH_JSON` names a file.
+//! `NEEDLERS_BENCH_JSON` names a file. `total` is the sum of the timed stages; `step_wall` is the
+//! wall time of the whole `step_inverse` call, which also counts the step's report (its forces and
+//! the tissue's inverted-element count), and `outside_stages` the difference. The summary's mean
+//! step is `step_wall`'s.
 //!
 //! Run: `cargo bench -p needlers-core --bench insertion` (release build). `NEEDLERS_BENCH_DEPTH_MM`
 //! sets the insertion depth (default 110 mm on the default scene; the fine scene stops at 40 mm);
@@ -141,7 +144,7 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-/// Runs one scene with one solver; returns the mean total step time (ms).
+/// Runs one scene with one solver; returns the mean wall time of a step (ms).
 fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
     let mut config = case.config.clone();
     if let Some(tolerance) = solver.tangent_rad {
@@ -161,6 +164,7 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
     let steps = (case.depth_m / v).ceil() as usize;
     let mut timings = Vec::with_capacity(steps);
     let mut commands = Vec::with_capacity(steps);
+    let mut walls = Vec::with_capacity(steps);
     let mut rows = Vec::with_capacity(steps);
     let mut refactorized = 0usize;
     let wall = Instant::now();
@@ -169,7 +173,9 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
         let target = target_at(&end, case.sine_m, travelled);
         // The look-ahead target continues straight on past the end, as in the Python rollout.
         let ahead = target_at(&end, case.sine_m, travelled + sim.inverse().lookahead_m());
+        let started = Instant::now();
         let (report, command) = sim.step_inverse(&target, Some(&ahead))?;
+        walls.push(started.elapsed().as_secs_f64());
         timings.push(report.timings);
         commands.push(command.time_s);
         rows.push(report.rows as f64);
@@ -205,7 +211,13 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
         .map(|(name, f)| (*name, timings.iter().map(|t| 1e3 * f(t)).collect()))
         .collect();
     stages.push(("command", commands.iter().map(|c| 1e3 * c).collect()));
-    let total_mean = mean(&stages[STAGES.len() - 1].1);
+    let outside = walls
+        .iter()
+        .zip(&timings)
+        .map(|(w, t)| 1e3 * (w - t.total_s()));
+    stages.push(("outside_stages", outside.collect()));
+    stages.push(("step_wall", walls.iter().map(|w| 1e3 * w).collect()));
+    let wall_mean = 1e3 * mean(&walls);
     for (name, values) in stages {
         let m = mean(&values);
         let (q25, q50, q75, max) = quartiles(values);
@@ -218,7 +230,7 @@ fn run(case: &Case, solver: Solver, json: &mut String) -> Result<f64> {
         first = false;
     }
     json.push_str("}}");
-    Ok(total_mean)
+    Ok(wall_mean)
 }
 
 fn main() -> Result<()> {
@@ -279,7 +291,7 @@ fn main() -> Result<()> {
             }
             means.push(run(case, solver, &mut json)?);
         }
-        let mut summary = format!("{}: mean step", case.name);
+        let mut summary = format!("{}: mean step (wall)", case.name);
         for (solver, mean) in solvers.iter().zip(&means) {
             write!(
                 summary,
