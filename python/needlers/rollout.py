@@ -41,6 +41,9 @@ __all__ = ["ElmController", "run_insertion", "step_targets", "steps_for"]
 
 _MM = 1e3
 
+#: The log's vector columns, ``<prefix>_{x,y,z}_mm``, in the schema's order.
+_VECTORS = ("effector", "error", "command", "target", "noise", "tip")
+
 
 @dataclass
 class ElmController:
@@ -101,11 +104,18 @@ def run_insertion(
         trajectory.check_inside_foam(sim.scene.foam_size_m)
     start = trajectory.point(0.0)
     sim.align_needle(trajectory.point(trajectory.length_m) - start)
-    rng = np.random.default_rng(seed)
+    dt = sim.dt_s
     targets = StepTargets(trajectory, sim)
     total = targets.steps
-    dt = sim.dt_s
-    columns: dict[str, list[Any]] = {c.name: [] for c in COLUMNS}
+    # One draw for every step: the same numbers as a draw of 3 per step, in order.
+    rng = np.random.default_rng(seed)
+    noises = rng.uniform(-noise_m, noise_m, (total, 3)) if noise_m > 0 else np.zeros((total, 3))
+    # Per step, in m: the vectors of the log's xyz columns, filled as the insertion runs.
+    logged = {prefix: np.zeros((total, 3)) for prefix in _VECTORS}
+    logged["noise"] = noises
+    punctured_log = np.zeros(total, dtype=bool)
+    command_times = np.zeros(total)
+    statuses: list[str] = []
     if on_start is not None:
         on_start(sim)
     for k in range(total):
@@ -113,12 +123,11 @@ def run_insertion(
         # where the path goes (a noisy look-ahead point turns +-0.25 mm into +-6 mrad of heading demand
         # at 40 mm, which saturated the lateral commands in 99 % of the training rows).
         clean, ahead = targets.command(k)
-        noise = rng.uniform(-noise_m, noise_m, 3) if noise_m > 0 else np.zeros(3)
-        target = clean + noise
-        effector = sim.base_position_m
-        tip = sim.tip_position_m
-        punctured = sim.punctured
-        error = target - tip
+        target = clean + noises[k]
+        logged["effector"][k] = sim.base_position_m
+        logged["tip"][k] = tip = sim.tip_position_m
+        punctured_log[k] = sim.punctured
+        logged["error"][k] = target - tip
         if controller == "inverse":
             report, command = sim.step_inverse(target, ahead)
             displacement = command.displacement_m
@@ -132,29 +141,49 @@ def run_insertion(
             status = "elm"
             if teacher_labels:
                 displacement, status, command_time = label.displacement_m, label.status, label.time_s
-        row: dict[str, Any] = {
-            "trajectory_id": trajectory.trajectory_id,
-            "trajectory_kind": trajectory.kind,
-            "step": k,
-            "time_s": k * dt,
-            "punctured": punctured,
-            "command_time_s": command_time,
-            "command_status": status,
-        }
-        for prefix, value in (
-            ("effector", effector),
-            ("error", error),
-            ("command", displacement),
-            ("target", targets.reached(k)),
-            ("noise", noise),
-            ("tip", tip),
-        ):
-            for axis, v in zip("xyz", value, strict=True):
-                row[f"{prefix}_{axis}_mm"] = float(v) * _MM
-        for name, entry in row.items():
-            columns[name].append(entry)
+        logged["command"][k] = displacement
+        logged["target"][k] = targets.reached(k)
+        command_times[k] = command_time
+        statuses.append(status)
         if on_report is not None:
-            on_report(sim, report, row)
+            on_report(sim, report, _row(trajectory, k, dt, punctured_log, command_times, statuses, logged))
         if on_step is not None:
             on_step(k + 1, total)
-    return pl.DataFrame(columns, schema={c.name: c.dtype for c in COLUMNS})
+    columns: dict[str, Any] = {
+        "trajectory_id": np.full(total, trajectory.trajectory_id),
+        "trajectory_kind": [trajectory.kind] * total,
+        "step": np.arange(total),
+        "time_s": np.arange(total) * dt,
+        "punctured": punctured_log,
+        "command_time_s": command_times,
+        "command_status": statuses,
+    }
+    for prefix in _VECTORS:
+        for axis, values in zip("xyz", (logged[prefix] * _MM).T, strict=True):
+            columns[f"{prefix}_{axis}_mm"] = values
+    return pl.DataFrame({c.name: columns[c.name] for c in COLUMNS}, schema={c.name: c.dtype for c in COLUMNS})
+
+
+def _row(
+    trajectory: Trajectory,
+    k: int,
+    dt: float,
+    punctured: np.ndarray,
+    command_times: np.ndarray,
+    statuses: list[str],
+    logged: dict[str, np.ndarray],
+) -> dict[str, Any]:
+    """Step ``k``'s row of the log, as a dict (for ``on_report``)."""
+    row: dict[str, Any] = {
+        "trajectory_id": trajectory.trajectory_id,
+        "trajectory_kind": trajectory.kind,
+        "step": k,
+        "time_s": k * dt,
+        "punctured": bool(punctured[k]),
+        "command_time_s": float(command_times[k]),
+        "command_status": statuses[k],
+    }
+    for prefix in _VECTORS:
+        for axis, v in zip("xyz", (logged[prefix][k] * _MM).tolist(), strict=True):
+            row[f"{prefix}_{axis}_mm"] = v
+    return row

@@ -50,10 +50,17 @@ def step_targets(trajectory: Trajectory, sim: Simulator, k: int) -> tuple[FloatA
     """The clean target of step ``k`` (the path point reached at the step's end, ``(k + 1) dt``, at the
     insertion speed) and the look-ahead point :attr:`Simulator.lookahead_m` further along the path [m], both
     fixed in the world."""
+    clean, ahead = _world_targets(trajectory, sim, np.array([k]))
+    return clean[0], ahead[0]
+
+
+def _world_targets(
+    trajectory: Trajectory, sim: Simulator, steps: np.ndarray
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`step_targets` of the steps ``steps`` (N,) at once: targets and look-ahead points (N, 3) [m]."""
     speed, dt = sim.insertion_speed_m_s, sim.dt_s
-    clean = trajectory.target_at((k + 1) * dt, speed)
-    travelled = min((k + 1) * dt * speed, trajectory.length_m)
-    return clean, trajectory.point_beyond(travelled + sim.lookahead_m)
+    travelled = np.minimum((steps + 1) * dt * speed, trajectory.length_m)
+    return trajectory.points(travelled), trajectory.points_beyond(travelled + sim.lookahead_m)
 
 
 def _row(points: FloatArray, k: int) -> FloatArray:
@@ -70,9 +77,7 @@ class StepTargets:
     def __init__(self, trajectory: Trajectory, sim: Simulator) -> None:
         self._sim = sim
         self.steps = steps_for(trajectory, sim)
-        pairs = [step_targets(trajectory, sim, k) for k in range(self.steps)]
-        self._world: FloatArray = np.array([p[0] for p in pairs], dtype=np.float64).reshape(-1, 3)
-        self._world_ahead: FloatArray = np.array([p[1] for p in pairs], dtype=np.float64).reshape(-1, 3)
+        self._world, self._world_ahead = _world_targets(trajectory, sim, np.arange(self.steps))
         self.follow_tissue = sim.targets_follow_tissue
         if not self.follow_tissue:
             return

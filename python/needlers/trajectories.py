@@ -288,15 +288,25 @@ class Trajectory:
     def point_beyond(self, s_m: float) -> FloatArray:
         """The point (3,) [m] at arc length ``s_m``; past the end, straight on along the final tangent
         (the look-ahead target of the inverse controller near the end of an insertion)."""
-        s = real("s_m", s_m)
+        point: FloatArray = self.points_beyond(real("s_m", s_m))[0]
+        return point
+
+    def points_beyond(self, s_m: npt.ArrayLike) -> FloatArray:
+        """Points (N, 3) [m] at arc lengths ``s_m`` (N,) >= 0 as :meth:`point_beyond`: on the path up to
+        its end, straight on along the final tangent past it."""
+        s = np.atleast_1d(np.asarray(s_m, dtype=np.float64))
+        if s.ndim != 1 or not np.all(np.isfinite(s)):
+            raise InvalidParameterError("`s_m` must be a finite scalar or 1-D array of arc lengths [m]")
         length = self.length_m
-        if s <= length:
-            return self.point(s)
-        end = self.point(length)
-        step = min(1e-6, 0.5 * length)
-        tangent = end - self.point(length - step)
-        extended: FloatArray = end + (s - length) * tangent / np.linalg.norm(tangent)
-        return extended
+        past = s > length
+        points = np.empty((s.size, 3))
+        points[~past] = self.points(s[~past])
+        if past.any():
+            end = self.point(length)
+            step = min(1e-6, 0.5 * length)
+            tangent = end - self.point(length - step)
+            points[past] = end + (s[past] - length)[:, None] * tangent / np.linalg.norm(tangent)
+        return points
 
     def target_at(self, time_s: float, speed_m_s: float) -> FloatArray:
         """Target (3,) [m] at ``time_s`` >= 0 when advancing at ``speed_m_s`` > 0; stays at the end."""
