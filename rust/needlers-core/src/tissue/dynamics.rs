@@ -156,7 +156,9 @@ impl Tissue {
             Mode::Dynamic { dt: h } => (1.0 + h * r_m, h * (h + r_k), h + r_k, h),
             Mode::QuasiStatic => (0.0, 1.0, 0.0, 1.0),
         };
-        let refactorized = !self.tangent.reusable(c_m, c_k, &self.rotations);
+        // The rotation pass leaves each element's rotation in `rotations` and, as a quaternion, in
+        // `rotation_guess` (its next warm start).
+        let refactorized = !self.tangent.reusable(c_m, c_k, &self.rotation_guess);
         let t2 = if refactorized {
             let (elements, rotations, dofs) = (&self.elements, &self.rotations, &self.dofs);
             self.system
@@ -164,7 +166,7 @@ impl Tissue {
             let t2 = Instant::now();
             self.tangent.invalidate();
             self.system.cholesky.factorize(&self.system.values)?;
-            self.tangent.factorised(c_m, c_k, &self.rotations);
+            self.tangent.factorised(c_m, c_k, &self.rotation_guess);
             t2
         } else {
             self.tangent.reused();

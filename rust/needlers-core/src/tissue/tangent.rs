@@ -8,7 +8,7 @@
 //! tolerance since, which skips the assembly of `A` and its factorisation on most steps of a slow
 //! insertion.
 
-use nalgebra::Matrix3;
+use nalgebra::UnitQuaternion;
 
 use crate::error::{NeedlersError, Result};
 
@@ -48,8 +48,9 @@ impl TangentRefresh {
 #[derive(Debug, Default)]
 pub(crate) struct TangentState {
     pub(crate) refresh: TangentRefresh,
-    /// Element rotations of the factorised matrix (empty until the first factorisation).
-    rotations: Vec<Matrix3<f64>>,
+    /// Element rotations of the factorised matrix, as unit quaternions (empty until the first
+    /// factorisation): a third of the bytes of the matrices, which the check reads at every step.
+    rotations: Vec<UnitQuaternion<f64>>,
     /// `(c_M, c_K)` of the factorised matrix; `None` when there is no reusable factorisation.
     coefficients: Option<(f64, f64)>,
     /// Factorisations done by the dynamic step since the tissue was built.
@@ -60,24 +61,25 @@ pub(crate) struct TangentState {
 
 impl TangentState {
     /// Whether the factorisation of `(c_m, c_k)` built with the stored rotations may serve a step at
-    /// `current` rotations.
-    pub(crate) fn reusable(&self, c_m: f64, c_k: f64, current: &[Matrix3<f64>]) -> bool {
+    /// `current` rotations (unit quaternions).
+    pub(crate) fn reusable(&self, c_m: f64, c_k: f64, current: &[UnitQuaternion<f64>]) -> bool {
         let TangentRefresh::WhenRotated { max_rotation_rad } = self.refresh else {
             return false;
         };
         if self.coefficients != Some((c_m, c_k)) || self.rotations.len() != current.len() {
             return false;
         }
-        // cos of the angle between R and R0 is (tr(R0^T R) - 1) / 2.
+        // The angle t between R0 and R has cos t = (tr(R0^T R) - 1) / 2 = 2 (q0 . q)^2 - 1 (the
+        // quaternions' 4-vector dot product; its sign, q or -q, drops out).
         let min_cos = max_rotation_rad.cos();
-        self.rotations
-            .iter()
-            .zip(current)
-            .all(|(r0, r)| 0.5 * (r0.dot(r) - 1.0) >= min_cos)
+        self.rotations.iter().zip(current).all(|(q0, q)| {
+            let d = q0.coords.dot(&q.coords);
+            2.0 * d * d - 1.0 >= min_cos
+        })
     }
 
-    /// Records a fresh factorisation of `(c_m, c_k)` at `rotations`.
-    pub(crate) fn factorised(&mut self, c_m: f64, c_k: f64, rotations: &[Matrix3<f64>]) {
+    /// Records a fresh factorisation of `(c_m, c_k)` at `rotations` (unit quaternions).
+    pub(crate) fn factorised(&mut self, c_m: f64, c_k: f64, rotations: &[UnitQuaternion<f64>]) {
         self.factorizations += 1;
         self.coefficients = Some((c_m, c_k));
         if self.refresh != TangentRefresh::EveryStep {
