@@ -80,8 +80,10 @@ pub struct SparseCholesky {
     /// The supernodal factor's values packed for the one-vector solves, in the precision the
     /// current factor is stored in.
     sweep: Sweep,
-    /// The single-precision factorisation's values in faer's layout (reused buffer).
+    /// The single-precision factorisation's values in faer's layout, and the matrix rounded to
+    /// single precision (reused buffers: a fresh allocation of this size costs page faults).
     single_scratch: Vec<f32>,
+    rounded_scratch: Vec<f32>,
     factorized: bool,
     /// Identifies the current factor among every factorisation of the process (see
     /// [`SparseCholesky::generation`]).
@@ -179,6 +181,7 @@ impl SparseCholesky {
             precision: FactorPrecision::Double,
             sweep: Sweep::None,
             single_scratch: Vec::new(),
+            rounded_scratch: Vec::new(),
             pattern: symbolic_pattern,
             symbolic,
             factorized: false,
@@ -292,7 +295,9 @@ impl SparseCholesky {
         let mut single = std::mem::take(&mut self.single_scratch);
         single.clear();
         single.resize(self.l_values.len(), 0.0);
-        let rounded: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+        let mut rounded = std::mem::take(&mut self.rounded_scratch);
+        rounded.clear();
+        rounded.extend(values.iter().map(|&v| v as f32));
         let a = SparseColMatRef::new(self.pattern.as_ref(), rounded.as_slice());
         let factorised = self.symbolic.factorize_numeric_llt(
             &mut single,
@@ -303,6 +308,7 @@ impl SparseCholesky {
             MemStack::new(&mut self.factor_mem),
             Default::default(),
         );
+        self.rounded_scratch = rounded;
         if factorised.is_err() {
             self.single_scratch = single;
             return false;
