@@ -29,6 +29,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
+use super::inversion::InversionStats;
 use super::model::{check_finite_positions, check_node_vectors, Tissue};
 use crate::error::{NeedlersError, Result};
 
@@ -50,7 +51,8 @@ enum Mode {
 /// Wall-clock durations (s) of the phases of the last step, for profiling.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepTimings {
-    /// Polar rotations of every element.
+    /// Polar rotations of every element, when the step does them (0 after a committed step, whose
+    /// commit did them).
     pub rotations_s: f64,
     /// Writing the system matrix values.
     pub assembly_s: f64,
@@ -60,7 +62,8 @@ pub struct StepTimings {
     pub rhs_s: f64,
     /// Triangular solves of the free motion.
     pub solve_s: f64,
-    /// Divergence check and state update.
+    /// Divergence check, state update and the element rotations at the new state (the next step's,
+    /// done at the commit; `rotations_s` is then 0).
     pub commit_s: f64,
     /// Whether the step assembled and factorised its matrix (false: it reused the last
     /// factorisation, see [`TangentRefresh`](super::TangentRefresh)).
@@ -142,14 +145,10 @@ impl Tissue {
         check_node_vectors("external_forces_n", f_ext, self.x.len())?;
         self.step.cancel();
         let t0 = Instant::now();
-        super::parallel::step_rotations(
-            self.threads,
-            &self.lanes,
-            &self.x,
-            &mut self.rotations,
-            &mut self.rotation_guess,
-            &mut self.rotation_before,
-        )?;
+        // The pass at the current positions, unless the last commit did it.
+        if self.prepared.take().is_none() {
+            self.rotation_pass()?;
+        }
         let t1 = Instant::now();
         let (r_m, r_k) = (self.rayleigh.mass, self.rayleigh.stiffness);
         let (c_m, c_k, c_v, scale) = match mode {
@@ -426,11 +425,38 @@ impl Tissue {
                 "node {n} has a non-finite velocity"
             )));
         }
+        // The next step's rotation pass, done now on the new positions (the same pass on the same
+        // positions), which also gives the new state's inversion statistics
+        // ([`Tissue::inversion`]) without a pass of its own over the elements. A failure keeps the
+        // state.
+        self.prepared = None;
+        let stats = super::parallel::step_rotations(
+            self.threads,
+            &self.lanes,
+            &self.step.next_x,
+            &mut self.rotations,
+            &mut self.rotation_guess,
+            &mut self.rotation_before,
+        )?;
         self.x.copy_from_slice(&self.step.next_x);
         self.v.copy_from_slice(&self.step.next_v);
         self.step.phase = Phase::Idle;
+        self.prepared = Some(stats);
         self.step.timings.commit_s = t0.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// The element rotations at the current positions, with the warm starts advanced (one pass
+    /// per step), and the inversion statistics there.
+    fn rotation_pass(&mut self) -> Result<InversionStats> {
+        super::parallel::step_rotations(
+            self.threads,
+            &self.lanes,
+            &self.x,
+            &mut self.rotations,
+            &mut self.rotation_guess,
+            &mut self.rotation_before,
+        )
     }
 
     /// One backward-Euler step of `dt` seconds under `external_forces_n` (N, per node).

@@ -23,13 +23,18 @@ pub struct InversionStats {
 }
 
 impl InversionStats {
-    /// The statistics of `elements` at node positions `x` (m, per node).
-    pub fn of(elements: &[TetElement], x: &[Vector3<f64>]) -> InversionStats {
-        let mut stats = InversionStats {
+    /// The statistics of no element: the start of a tally.
+    pub(crate) fn none() -> InversionStats {
+        InversionStats {
             inverted_elements: 0,
             smallest_volume_ratio: f64::INFINITY,
             most_compressed_element: None,
-        };
+        }
+    }
+
+    /// The statistics of `elements` at node positions `x` (m, per node).
+    pub fn of(elements: &[TetElement], x: &[Vector3<f64>]) -> InversionStats {
+        let mut stats = InversionStats::none();
         for (i, e) in elements.iter().enumerate() {
             let ratio = signed_volume(e.nodes.map(|n| x[n])) / e.volume;
             if ratio <= 0.0 {

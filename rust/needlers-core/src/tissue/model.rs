@@ -42,6 +42,11 @@ pub struct Tissue {
     /// Each element's rotation when the step before the last was assembled: with the last, it
     /// extrapolates the next step's warm start ([`ElementLanes::step_rotations`]).
     pub(super) rotation_before: Vec<nalgebra::UnitQuaternion<f64>>,
+    /// `Some` while `rotations` and the warm starts are those of the rotation pass at the current
+    /// positions, done when the last step was committed (the next step's own pass, done early so
+    /// that it also gives the committed state's inversion statistics, held here); `None` after
+    /// anything else has moved the nodes or rewritten the rotations.
+    pub(super) prepared: Option<InversionStats>,
     pub(super) force: Vec<Vector3<f64>>,
     /// Threads the step's element passes may use ([`Tissue::set_threads`]), and their force buffers.
     pub(super) threads: usize,
@@ -143,6 +148,7 @@ impl Tissue {
             rotations: vec![Matrix3::identity(); elements.len()],
             rotation_guess: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
             rotation_before: vec![nalgebra::UnitQuaternion::identity(); elements.len()],
+            prepared: None,
             force: vec![Vector3::zeros(); n],
             threads: 1,
             force_scratch: Vec::new(),
@@ -281,6 +287,7 @@ impl Tissue {
     /// Cancels a step in progress.
     pub fn set_positions(&mut self, positions: &[Vector3<f64>]) -> Result<()> {
         check_node_vectors("positions", positions, self.x.len())?;
+        self.prepared = None;
         self.x.copy_from_slice(positions);
         self.support_end.copy_from_slice(positions);
         self.step.cancel();
@@ -324,6 +331,7 @@ impl Tissue {
                 &format!("one entry per node ({})", self.x.len()),
             ));
         }
+        self.prepared = None;
         if corotational {
             compute_rotations(
                 &self.elements,
@@ -352,6 +360,7 @@ impl Tissue {
                 &format!("one entry per node ({})", self.x.len()),
             ));
         }
+        self.prepared = None;
         compute_rotations(
             &self.elements,
             &self.x,
@@ -373,6 +382,7 @@ impl Tissue {
     /// Strain energy (J) of the co-rotational model at the current positions, whose negative
     /// gradient is [`Tissue::internal_forces`]`(true)`; finite for inverted elements too.
     pub fn corotational_energy(&mut self) -> Result<f64> {
+        self.prepared = None;
         compute_rotations(
             &self.elements,
             &self.x,
@@ -387,9 +397,11 @@ impl Tissue {
             .sum())
     }
 
-    /// Inverted elements and the most compressed one at the current positions.
+    /// Inverted elements and the most compressed one at the current positions (after a committed
+    /// step, from that commit's rotation pass).
     pub fn inversion(&self) -> InversionStats {
-        super::parallel::inversion(self.threads, &self.lanes, &self.x)
+        self.prepared
+            .unwrap_or_else(|| super::parallel::inversion(self.threads, &self.lanes, &self.x))
     }
 
     /// Lets the step's element passes (rotations, forces, inversion statistics) use up to

@@ -41,7 +41,8 @@ fn chunk_len(elements: usize, threads: usize) -> usize {
     elements.div_ceil(threads).next_multiple_of(LANES)
 }
 
-/// The step's rotations ([`ElementLanes::step_rotations`]) over `threads` ranges of elements.
+/// The step's rotations and the inversion statistics at `x` ([`ElementLanes::step_rotations`])
+/// over `threads` ranges of elements.
 pub(super) fn step_rotations(
     threads: usize,
     lanes: &ElementLanes,
@@ -49,13 +50,13 @@ pub(super) fn step_rotations(
     out: &mut [Matrix3<f64>],
     guesses: &mut [UnitQuaternion<f64>],
     before: &mut [UnitQuaternion<f64>],
-) -> Result<()> {
+) -> Result<InversionStats> {
     let threads = pass_threads(threads, lanes.len());
     if threads == 1 {
         return lanes.step_rotations(0, x, out, guesses, before);
     }
     let chunk = chunk_len(lanes.len(), threads);
-    std::thread::scope(|s| {
+    let parts = std::thread::scope(|s| {
         let handles: Vec<_> = out
             .chunks_mut(chunk)
             .zip(guesses.chunks_mut(chunk))
@@ -66,8 +67,10 @@ pub(super) fn step_rotations(
         // In range order: the first error is the lowest element's, as in one pass.
         handles
             .into_iter()
-            .try_for_each(|h| h.join().expect("an element rotation thread panicked"))
-    })
+            .map(|h| h.join().expect("an element rotation thread panicked"))
+            .collect::<Result<Vec<_>>>()
+    })?;
+    Ok(merged(parts, chunk))
 }
 
 /// Adds every element's co-rotational force (with `c`, `v`; [`ElementLanes::add_forces`]) to
@@ -130,11 +133,13 @@ pub(super) fn inversion(
             .map(|h| h.join().expect("an inversion statistics thread panicked"))
             .collect()
     });
-    let mut stats = InversionStats {
-        inverted_elements: 0,
-        smallest_volume_ratio: f64::INFINITY,
-        most_compressed_element: None,
-    };
+    merged(parts, chunk)
+}
+
+/// The statistics of consecutive ranges of `chunk` elements (each counting its elements from its
+/// first) as one pass's: ties of the smallest ratio go to the lowest element.
+fn merged(parts: Vec<InversionStats>, chunk: usize) -> InversionStats {
+    let mut stats = InversionStats::none();
     for (k, part) in parts.into_iter().enumerate() {
         stats.inverted_elements += part.inverted_elements;
         if part.smallest_volume_ratio < stats.smallest_volume_ratio {

@@ -117,6 +117,8 @@ impl Tissue {
     ) -> Result<StaticSolution> {
         let n = self.x.len();
         check_node_vectors("load.forces", &load.forces, n)?;
+        // The iterations rewrite the rotations.
+        self.prepared = None;
         let dim = self.dofs.dim();
         let mut mask = vec![false; dim];
         let mut target = vec![0.0; dim];

@@ -195,6 +195,23 @@ fn phased_step_matches_plain_step_and_corrections_move_positions() {
 }
 
 #[test]
+fn inversion_after_a_commit_is_that_of_the_committed_positions() {
+    // The commit's rotation pass gives the statistics; a fresh pass over the same positions
+    // (the cache dropped by `set_positions`) must agree, on a block crushed until it inverts.
+    let (mesh, fixed) = foam_block([2, 2, 2]);
+    let mut tissue = Tissue::new(mesh, TEST_FOAM, &fixed, Rayleigh::default()).unwrap();
+    let crushing = centre_load(tissue.mesh(), 1e5);
+    for _ in 0..3 {
+        tissue.step(0.01, &crushing).unwrap();
+        let committed = tissue.inversion();
+        let positions = tissue.positions().to_vec();
+        tissue.set_positions(&positions).unwrap();
+        assert_eq!(tissue.inversion(), committed);
+    }
+    assert!(tissue.inversion().inverted_elements > 0);
+}
+
+#[test]
 fn divergence_is_reported_and_state_kept() {
     let (mesh, fixed) = foam_block([2, 2, 2]);
     // A load that crushes and inverts the block is not a divergence; one whose response overflows

@@ -107,8 +107,9 @@ impl ElementLanes {
     /// The step's rotations of elements `first..first + out.len()` (`first` a multiple of
     /// [`LANES`]; the slices are those elements' entries): each warm start is extrapolated from
     /// the last two rotations (`q_last q_before^-1 q_last`, `before` becomes the last), then the
-    /// polar rotation of `F` is found from it. [`NeedlersError::Diverged`] names the first element
-    /// without a finite rotation.
+    /// polar rotation of `F` is found from it. Returns the elements' [`InversionStats`] at `x`
+    /// too (as [`ElementLanes::inversion`], from the same edge matrices). [`NeedlersError::Diverged`]
+    /// names the first element without a finite rotation.
     pub(super) fn step_rotations(
         &self,
         first: usize,
@@ -116,7 +117,7 @@ impl ElementLanes {
         out: &mut [Matrix3<f64>],
         guesses: &mut [UnitQuaternion<f64>],
         before: &mut [UnitQuaternion<f64>],
-    ) -> Result<()> {
+    ) -> Result<InversionStats> {
         let blocks = self.blocks_of(first, out.len());
         #[cfg(target_arch = "x86_64")]
         if crate::cpu::has_avx2_fma() {
@@ -174,7 +175,7 @@ unsafe fn rotations_avx2(
     out: &mut [Matrix3<f64>],
     guesses: &mut [UnitQuaternion<f64>],
     before: &mut [UnitQuaternion<f64>],
-) -> Result<()> {
+) -> Result<InversionStats> {
     rotations::<std::arch::x86_64::__m256d>(blocks, first, x, out, guesses, before)
 }
 
@@ -237,27 +238,36 @@ fn edge_matrix(block: &Block, x: &[Vector3<f64>], c: f64, v: &[Vector3<f64>]) ->
 
 #[inline(always)]
 fn inversion<V: Simd4>(blocks: &[Block], count: usize, x: &[Vector3<f64>]) -> InversionStats {
-    let mut stats = InversionStats {
-        inverted_elements: 0,
-        smallest_volume_ratio: f64::INFINITY,
-        most_compressed_element: None,
-    };
+    let mut stats = InversionStats::none();
     for (b, block) in blocks.iter().enumerate() {
         let edges: [V; 9] = load9(&edge_matrix(block, x, 0.0, x));
-        let ratio = determinant(&edges)
-            .mul(V::from_array(block.inverse_six_volume))
-            .to_array();
-        for (l, &r) in ratio.iter().enumerate().take(count - b * LANES) {
-            if r <= 0.0 {
-                stats.inverted_elements += 1;
-            }
-            if r < stats.smallest_volume_ratio {
-                stats.smallest_volume_ratio = r;
-                stats.most_compressed_element = Some(b * LANES + l);
-            }
-        }
+        tally(&mut stats, block, &edges, b * LANES, count - b * LANES);
     }
     stats
+}
+
+/// Adds the volume ratios of the first `valid` lanes of a block, whose first element is `base`
+/// and edge matrices `edges`, to `stats`.
+#[inline(always)]
+fn tally<V: Simd4>(
+    stats: &mut InversionStats,
+    block: &Block,
+    edges: &[V; 9],
+    base: usize,
+    valid: usize,
+) {
+    let ratio = determinant(edges)
+        .mul(V::from_array(block.inverse_six_volume))
+        .to_array();
+    for (l, &r) in ratio.iter().enumerate().take(valid) {
+        if r <= 0.0 {
+            stats.inverted_elements += 1;
+        }
+        if r < stats.smallest_volume_ratio {
+            stats.smallest_volume_ratio = r;
+            stats.most_compressed_element = Some(base + l);
+        }
+    }
 }
 
 #[inline(always)]
@@ -268,8 +278,9 @@ fn rotations<V: Simd4>(
     out: &mut [Matrix3<f64>],
     guesses: &mut [UnitQuaternion<f64>],
     before: &mut [UnitQuaternion<f64>],
-) -> Result<()> {
+) -> Result<InversionStats> {
     let count = out.len();
+    let mut stats = InversionStats::none();
     for (b, block) in blocks.iter().enumerate() {
         let base = b * LANES;
         let valid = LANES.min(count - base);
@@ -289,7 +300,9 @@ fn rotations<V: Simd4>(
         let last: LaneQuaternion<V> = array4(|m| V::from_array(last[m]));
         let earlier_inverse: LaneQuaternion<V> = array4(|m| V::from_array(earlier_inverse[m]));
         let start = quaternion_mul(&quaternion_mul(&last, &earlier_inverse), &last);
-        let f = deformation_gradient::<V>(block, x, 0.0, x);
+        let edges: [V; 9] = load9(&edge_matrix(block, x, 0.0, x));
+        tally(&mut stats, block, &edges, base, valid);
+        let f = mat_mul(&edges, &load9(&block.inv));
         let (q, converged) = newton_polar(&f, start);
         let r = rotation_matrix(&q);
         let r = array9(|k| r[k].to_array());
@@ -322,7 +335,7 @@ fn rotations<V: Simd4>(
             }
         }
     }
-    Ok(())
+    Ok(stats)
 }
 
 #[inline(always)]
@@ -552,6 +565,19 @@ mod tests {
             assert_eq!(lane.inverted_elements, scalar.inverted_elements);
             assert_eq!(lane.most_compressed_element, scalar.most_compressed_element);
             assert!((lane.smallest_volume_ratio - scalar.smallest_volume_ratio).abs() < 1e-12);
+            // The rotation pass tallies the same statistics from the same edge matrices.
+            let n = elements.len();
+            let mut out = vec![Matrix3::zeros(); n];
+            let (mut guesses, mut before) = (
+                vec![UnitQuaternion::identity(); n],
+                vec![UnitQuaternion::identity(); n],
+            );
+            let from_rotations = if dispatched {
+                lanes_of.step_rotations(0, &x, &mut out, &mut guesses, &mut before)
+            } else {
+                rotations::<Lane>(&lanes_of.blocks, 0, &x, &mut out, &mut guesses, &mut before)
+            };
+            assert_eq!(from_rotations.unwrap(), lane);
         }
         // From the second block: element indices count from its first.
         let part = lanes_of.inversion(LANES, elements.len() - LANES, &x);
