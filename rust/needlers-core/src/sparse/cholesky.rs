@@ -77,8 +77,7 @@ pub struct SparseCholesky {
     single_tmp: Vec<f64>,
     /// How the next factorisation is stored.
     precision: FactorPrecision,
-    /// The supernodal factor's values packed for the one-vector solves, in the precision the
-    /// current factor is stored in.
+    /// What the one-vector solves read: the values packed in single precision, or `l_values`.
     sweep: Sweep,
     /// The single-precision factorisation's values in faer's layout, and the matrix rounded to
     /// single precision (reused buffers: a fresh allocation of this size costs page faults).
@@ -235,11 +234,7 @@ impl SparseCholesky {
             return;
         };
         match self.precision {
-            FactorPrecision::Double => {
-                let mut packed = self.sweep.take_double();
-                packed.pack_from(symbolic, &self.l_values, |v| v);
-                self.sweep = Sweep::Double(packed);
-            }
+            FactorPrecision::Double => self.sweep = Sweep::Double,
             FactorPrecision::Single => {
                 for v in self.l_values.iter_mut() {
                     *v = f64::from(*v as f32);
@@ -459,10 +454,10 @@ impl SparseCholesky {
             let tmp = &mut self.single_tmp;
             match &self.sweep {
                 Sweep::Single(packed) => {
-                    single::forward(single::Factor { symbolic, packed }, x, tmp)
+                    single::forward(single::Factor::packed(symbolic, packed), x, tmp)
                 }
-                Sweep::Double(packed) => {
-                    single::forward(single::Factor { symbolic, packed }, x, tmp)
+                Sweep::Double => {
+                    single::forward(single::Factor::faer(symbolic, &self.l_values), x, tmp)
                 }
                 Sweep::None => return Err(unpacked()),
             }
@@ -502,10 +497,10 @@ impl SparseCholesky {
                 let tmp = &mut self.single_tmp;
                 match &self.sweep {
                     Sweep::Single(packed) => {
-                        single::backward(single::Factor { symbolic, packed }, x, tmp)
+                        single::backward(single::Factor::packed(symbolic, packed), x, tmp)
                     }
-                    Sweep::Double(packed) => {
-                        single::backward(single::Factor { symbolic, packed }, x, tmp)
+                    Sweep::Double => {
+                        single::backward(single::Factor::faer(symbolic, &self.l_values), x, tmp)
                     }
                     Sweep::None => return Err(unpacked()),
                 }
@@ -536,8 +531,10 @@ enum Sweep {
     /// No supernodal factor yet (or a simplicial one).
     #[default]
     None,
+    /// The factor kept in single precision, packed.
     Single(single::Packed<f32>),
-    Double(single::Packed<f64>),
+    /// The factor in double precision: `l_values`, in faer's layout.
+    Double,
 }
 
 impl Sweep {
@@ -545,14 +542,6 @@ impl Sweep {
     fn take_single(&mut self) -> single::Packed<f32> {
         match std::mem::take(self) {
             Sweep::Single(packed) => packed,
-            _ => single::Packed::default(),
-        }
-    }
-
-    /// The double-precision copy's storage, for reuse (empty if the copy is not double).
-    fn take_double(&mut self) -> single::Packed<f64> {
-        match std::mem::take(self) {
-            Sweep::Double(packed) => packed,
             _ => single::Packed::default(),
         }
     }

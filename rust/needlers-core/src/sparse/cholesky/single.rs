@@ -1,6 +1,6 @@
-//! One right-hand side through a supernodal factor, `L x = b` and `L^T x = y`, as sweeps over a
-//! packed copy of the factor ([`Packed`]: `f64`, or `f32` for a factor kept in single precision),
-//! computing in `f64`.
+//! One right-hand side through a supernodal factor, `L x = b` and `L^T x = y`, as sweeps over its
+//! values (faer's `f64` factor, or a packed `f32` copy, [`Packed`], for a factor kept in single
+//! precision), computing in `f64`.
 //!
 //! faer's supernodal solves serve any number of right-hand sides through its general triangular
 //! solve and matrix-product kernels, whose set-up per supernode weighs on one vector over the small
@@ -10,9 +10,11 @@
 //! supernode's triangle, which are independent and so run in memory order, then the triangle's,
 //! last column first (with a cold cache this order measured 10-25 % faster than one pass from the
 //! last column). Both halves stream the whole factor from memory once, so their time follows its
-//! bytes: the copy keeps only each column's entries from the diagonal down (faer's layout also
-//! stores the diagonal blocks' upper triangles, 18 % of the default scene's factor), and the
-//! sweeps prefetch [`PREFETCH_BYTES`] ahead of their reads.
+//! bytes: the single-precision copy keeps only each column's entries from the diagonal down
+//! (faer's layout also stores the diagonal blocks' upper triangles, 18 % of the default scene's
+//! factor; the double factor is read in place, since a copy would cost the exact solver, which
+//! factorises every step, more than it saves), and the sweeps prefetch [`PREFETCH_BYTES`] ahead
+//! of their reads.
 //! Compiled a second time for AVX2 and FMA, chosen at run time (the wheel's baseline is SSE2).
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
@@ -83,42 +85,74 @@ impl<V: Copy> Packed<V> {
     }
 }
 
-/// A packed factor with its structure.
+/// A supernodal factor's values with its structure, in faer's layout or packed.
 #[derive(Clone, Copy)]
 pub(super) struct Factor<'a, V> {
-    pub symbolic: &'a SymbolicSupernodalCholesky<usize>,
-    pub packed: &'a Packed<V>,
-}
-
-/// One supernode: its first column, its rows below the diagonal block, and its packed columns.
-struct Supernode<'a, V> {
-    start: usize,
-    size: usize,
-    pattern: &'a [usize],
-    columns: &'a [V],
-}
-
-impl<'a, V> Supernode<'a, V> {
-    /// Column `j`'s entries from the diagonal down and where the next column starts, given
-    /// where column `j` starts.
-    #[inline(always)]
-    fn column(&self, j: usize, at: usize) -> (&'a [V], usize) {
-        let len = self.size - j + self.pattern.len();
-        (&self.columns[at..at + len], at + len)
-    }
+    symbolic: &'a SymbolicSupernodalCholesky<usize>,
+    values: &'a [V],
+    /// Where each supernode's values start in `values`, and the end of the last.
+    starts: &'a [usize],
+    packed: bool,
 }
 
 impl<'a, V> Factor<'a, V> {
+    /// The factor in faer's layout (`values` as faer stores them).
+    pub(super) fn faer(symbolic: &'a SymbolicSupernodalCholesky<usize>, values: &'a [V]) -> Self {
+        Factor {
+            symbolic,
+            values,
+            starts: symbolic.col_ptr_for_val(),
+            packed: false,
+        }
+    }
+
+    /// The factor packed by [`Packed::pack_from`] from `symbolic`'s values.
+    pub(super) fn packed(
+        symbolic: &'a SymbolicSupernodalCholesky<usize>,
+        packed: &'a Packed<V>,
+    ) -> Self {
+        Factor {
+            symbolic,
+            values: &packed.values,
+            starts: &packed.starts,
+            packed: true,
+        }
+    }
+
     fn supernode(&self, s: usize) -> Supernode<'a, V> {
         let sym = self.symbolic;
         let start = sym.supernode_begin()[s];
-        let starts = &self.packed.starts;
         Supernode {
             start,
             size: sym.supernode_end()[s] - start,
             pattern: sym.supernode(s).pattern(),
-            columns: &self.packed.values[starts[s]..starts[s + 1]],
+            values: &self.values[self.starts[s]..self.starts[s + 1]],
+            packed: self.packed,
         }
+    }
+}
+
+/// One supernode: its first column, its rows below the diagonal block, and its values.
+struct Supernode<'a, V> {
+    start: usize,
+    size: usize,
+    pattern: &'a [usize],
+    values: &'a [V],
+    packed: bool,
+}
+
+impl<'a, V> Supernode<'a, V> {
+    /// Column `j`'s entries from the diagonal down: `size - j + below` values, after the `j`
+    /// longer columns before it, each preceded by its upper-triangle entries in faer's layout.
+    #[inline(always)]
+    fn column(&self, j: usize) -> &'a [V] {
+        let rows = self.size + self.pattern.len();
+        let start = if self.packed {
+            j * rows - j * j.saturating_sub(1) / 2
+        } else {
+            j * rows + j
+        };
+        &self.values[start..start + rows - j]
     }
 }
 
@@ -162,11 +196,9 @@ fn forward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f6
         tmp.clear();
         tmp.resize(sn.pattern.len(), 0.0);
         let top = &mut x[sn.start..sn.start + size];
-        let mut at = 0;
         for j in 0..size {
-            let (col, next) = sn.column(j, at);
-            at = next;
-            // The sweep reads the packed values in memory order.
+            let col = sn.column(j);
+            // The sweep reads the values in memory order.
             prefetch_lines(col, PREFETCH_BYTES);
             let xj = top[j] / col[0].get();
             top[j] = xj;
@@ -195,17 +227,14 @@ fn backward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f
         let top = &mut x[sn.start..sn.start + size];
         // The rows below the diagonal block first, `top -= B^T tmp`: every column's dot product
         // is independent, so they run in memory order.
-        let mut at = 0;
         for (j, t) in top.iter_mut().enumerate() {
-            let (col, next) = sn.column(j, at);
+            let col = sn.column(j);
             ahead.advance(col.len());
             *t -= dot(&col[size - j..], tmp);
-            at = next;
         }
         // Then the triangle, last column first.
         for j in (0..size).rev() {
-            at -= size - j + sn.pattern.len();
-            let (col, _) = sn.column(j, at);
+            let col = sn.column(j);
             let below = dot(&col[1..size - j], &top[j + 1..]);
             top[j] = (top[j] - below) / col[0].get();
         }
@@ -216,7 +245,7 @@ fn backward_portable<V: Stored>(l: Factor<'_, V>, x: &mut [f64], tmp: &mut Vec<f
 /// the supernodes last first, each in memory order, so the stream it prefetches runs down the
 /// supernodes.
 struct Ahead<'a, V> {
-    packed: &'a Packed<V>,
+    l: Factor<'a, V>,
     /// The supernode the cursor is in, `None` past the first; the offset (values) within it.
     supernode: Option<usize>,
     offset: usize,
@@ -224,9 +253,10 @@ struct Ahead<'a, V> {
 
 impl<'a, V> Ahead<'a, V> {
     fn new(l: Factor<'a, V>) -> Ahead<'a, V> {
+        let supernode = l.symbolic.n_supernodes().checked_sub(1);
         let mut ahead = Ahead {
-            packed: l.packed,
-            supernode: l.symbolic.n_supernodes().checked_sub(1),
+            l,
+            supernode,
             offset: 0,
         };
         ahead.advance(PREFETCH_BYTES / std::mem::size_of::<V>().max(1));
@@ -236,11 +266,11 @@ impl<'a, V> Ahead<'a, V> {
     /// Moves the cursor `count` values along the sweep's stream, prefetching what it passes.
     #[inline(always)]
     fn advance(&mut self, mut count: usize) {
-        let starts = &self.packed.starts;
+        let starts = self.l.starts;
         while let (Some(s), true) = (self.supernode, count > 0) {
             let (begin, end) = (starts[s] + self.offset, starts[s + 1]);
             let take = count.min(end - begin);
-            prefetch_lines(&self.packed.values[begin..begin + take], 0);
+            prefetch_lines(&self.l.values[begin..begin + take], 0);
             count -= take;
             self.offset += take;
             if begin + take == end {
@@ -281,24 +311,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn packed_columns_start_at_their_diagonal() {
+    fn columns_start_at_their_diagonal_in_both_layouts() {
         // The sweeps against faer's solves are the integration tests (`tissue_half_solves.rs`);
-        // this is the packed layout's column arithmetic: a supernode of 3 columns with 2 rows
-        // below holds 5, 4 and 3 values.
+        // this is the column arithmetic of a supernode of 3 columns with 2 rows below: packed,
+        // 5, 4 and 3 values; in faer's layout, 5 rows each, the first j of column j above the
+        // diagonal.
         let pattern = [7, 9];
-        let values: Vec<f64> = (0..(3 + 2) + (2 + 2) + (1 + 2)).map(f64::from).collect();
-        let sn = Supernode {
+        let packed: Vec<f64> = (0..5 + 4 + 3).map(f64::from).collect();
+        let faer: Vec<f64> = (0..15).map(f64::from).collect();
+        let supernode = |values, packed| Supernode {
             start: 0,
             size: 3,
             pattern: &pattern,
-            columns: &values,
+            values,
+            packed,
         };
-        let (c0, at) = sn.column(0, 0);
-        let (c1, at) = sn.column(1, at);
-        let (c2, end) = sn.column(2, at);
-        assert_eq!(c0, &[0.0, 1.0, 2.0, 3.0, 4.0]);
-        assert_eq!(c1, &[5.0, 6.0, 7.0, 8.0]);
-        assert_eq!(c2, &[9.0, 10.0, 11.0]);
-        assert_eq!(end, values.len());
+        let (p, f) = (supernode(&packed, true), supernode(&faer, false));
+        assert_eq!(p.column(0), &[0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(p.column(1), &[5.0, 6.0, 7.0, 8.0]);
+        assert_eq!(p.column(2), &[9.0, 10.0, 11.0]);
+        assert_eq!(f.column(0), &[0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(f.column(1), &[6.0, 7.0, 8.0, 9.0]);
+        assert_eq!(f.column(2), &[12.0, 13.0, 14.0]);
     }
 }
