@@ -23,8 +23,8 @@ use crate::dot::dot;
 
 /// How far ahead of its reads a sweep prefetches the factor (bytes). Without it the sweeps kept
 /// too few lines in flight over the many small supernodes: with the factor out of cache, 4 KiB
-/// ahead made the forward half 5-10 % and the backward half 10-20 % faster (isolated sweeps on the
-/// default scene, alternating runs); 8 KiB measured the same, 1 KiB less.
+/// ahead made the forward half 5-13 % and the backward half 10-23 % faster (isolated sweeps on the
+/// default scene, four alternating rounds); 8 KiB measured the same, 1 KiB gained less.
 const PREFETCH_BYTES: usize = 4096;
 
 /// Cache line (bytes): one prefetch per line.
