@@ -116,6 +116,7 @@ def run_insertion(
     punctured_log = np.zeros(total, dtype=bool)
     command_times = np.zeros(total)
     statuses: list[str] = []
+    log = _Log(trajectory, dt, punctured_log, command_times, statuses, logged)
     if on_start is not None:
         on_start(sim)
     for k in range(total):
@@ -146,44 +147,43 @@ def run_insertion(
         command_times[k] = command_time
         statuses.append(status)
         if on_report is not None:
-            on_report(sim, report, _row(trajectory, k, dt, punctured_log, command_times, statuses, logged))
+            on_report(sim, report, log.row(k))
         if on_step is not None:
             on_step(k + 1, total)
-    columns: dict[str, Any] = {
-        "trajectory_id": np.full(total, trajectory.trajectory_id),
-        "trajectory_kind": [trajectory.kind] * total,
-        "step": np.arange(total),
-        "time_s": np.arange(total) * dt,
-        "punctured": punctured_log,
-        "command_time_s": command_times,
-        "command_status": statuses,
-    }
-    for prefix in _VECTORS:
-        for axis, values in zip("xyz", (logged[prefix] * _MM).T, strict=True):
-            columns[f"{prefix}_{axis}_mm"] = values
-    return pl.DataFrame({c.name: columns[c.name] for c in COLUMNS}, schema={c.name: c.dtype for c in COLUMNS})
+    return pl.DataFrame(log.columns(slice(0, total)), schema={c.name: c.dtype for c in COLUMNS})
 
 
-def _row(
-    trajectory: Trajectory,
-    k: int,
-    dt: float,
-    punctured: np.ndarray,
-    command_times: np.ndarray,
-    statuses: list[str],
-    logged: dict[str, np.ndarray],
-) -> dict[str, Any]:
-    """Step ``k``'s row of the log, as a dict (for ``on_report``)."""
-    row: dict[str, Any] = {
-        "trajectory_id": trajectory.trajectory_id,
-        "trajectory_kind": trajectory.kind,
-        "step": k,
-        "time_s": k * dt,
-        "punctured": bool(punctured[k]),
-        "command_time_s": float(command_times[k]),
-        "command_status": statuses[k],
-    }
-    for prefix in _VECTORS:
-        for axis, v in zip("xyz", (logged[prefix][k] * _MM).tolist(), strict=True):
-            row[f"{prefix}_{axis}_mm"] = v
-    return row
+@dataclass
+class _Log:
+    """The insertion's log as it fills: rows for ``on_report``, columns for the frame, from one mapping."""
+
+    trajectory: Trajectory
+    dt: float
+    punctured: np.ndarray
+    command_times: np.ndarray
+    statuses: list[str]
+    logged: dict[str, np.ndarray]
+
+    def columns(self, steps: slice) -> dict[str, Any]:
+        """The columns of steps ``steps``, in the schema's order (vectors in mm)."""
+        index = np.arange(len(self.punctured))[steps]
+        columns: dict[str, Any] = {
+            "trajectory_id": np.full(index.size, self.trajectory.trajectory_id),
+            "trajectory_kind": [self.trajectory.kind] * index.size,
+            "step": index,
+            "time_s": index * self.dt,
+        }
+        for prefix in _VECTORS:
+            for axis, values in zip("xyz", (self.logged[prefix][steps] * _MM).T, strict=True):
+                columns[f"{prefix}_{axis}_mm"] = values
+        columns["punctured"] = self.punctured[steps]
+        columns["command_time_s"] = self.command_times[steps]
+        columns["command_status"] = self.statuses[steps]
+        return {c.name: columns[c.name] for c in COLUMNS}
+
+    def row(self, k: int) -> dict[str, Any]:
+        """Step ``k``'s row, as Python values."""
+        return {
+            name: (values.tolist() if isinstance(values, np.ndarray) else values)[0]
+            for name, values in self.columns(slice(k, k + 1)).items()
+        }

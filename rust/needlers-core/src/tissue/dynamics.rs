@@ -147,7 +147,7 @@ impl Tissue {
         let t0 = Instant::now();
         // The pass at the current positions, unless the last commit did it.
         if self.prepared.take().is_none() {
-            self.rotation_pass()?;
+            self.rotation_pass(false)?;
         }
         let t1 = Instant::now();
         let (r_m, r_k) = (self.rayleigh.mass, self.rayleigh.stiffness);
@@ -430,14 +430,7 @@ impl Tissue {
         // ([`Tissue::inversion`]) without a pass of its own over the elements. A failure keeps the
         // state.
         self.prepared = None;
-        let stats = super::parallel::step_rotations(
-            self.threads,
-            &self.lanes,
-            &self.step.next_x,
-            &mut self.rotations,
-            &mut self.rotation_guess,
-            &mut self.rotation_before,
-        )?;
+        let stats = self.rotation_pass(true)?;
         self.x.copy_from_slice(&self.step.next_x);
         self.v.copy_from_slice(&self.step.next_v);
         self.step.phase = Phase::Idle;
@@ -446,13 +439,14 @@ impl Tissue {
         Ok(())
     }
 
-    /// The element rotations at the current positions, with the warm starts advanced (one pass
-    /// per step), and the inversion statistics there.
-    fn rotation_pass(&mut self) -> Result<InversionStats> {
+    /// The element rotations at the current positions (the step's next ones when `next`), with
+    /// the warm starts advanced (one pass per step), and the inversion statistics there.
+    fn rotation_pass(&mut self, next: bool) -> Result<InversionStats> {
+        let x = if next { &self.step.next_x } else { &self.x };
         super::parallel::step_rotations(
             self.threads,
             &self.lanes,
-            &self.x,
+            x,
             &mut self.rotations,
             &mut self.rotation_guess,
             &mut self.rotation_before,
