@@ -39,6 +39,28 @@ impl Insertion {
         Ok(())
     }
 
+    /// The robot holds the needle from above the foam: a base translation `dq_m` that would take
+    /// the needle's base below the foam's top face is refused as a divergence of the closed loop
+    /// (a controller driving the robot into the tissue), before the step changes any state. Past
+    /// that face the base's motion would pass the needle's shaft through the foam, which meets it
+    /// only at the coupling points of the inserted path.
+    fn check_base_above_foam(&self, dq_m: &Vector3<f64>) -> Result<()> {
+        let base = self.needle.positions()[0] + dq_m;
+        if base.z > self.foam_top_z_m {
+            return Err(NeedlersError::Diverged(format!(
+                "the commanded base motion takes the needle's base to ({:.4e}, {:.4e}, {:.4e}) m, \
+                 {:.4e} m below the foam's top face (z = {:.4e} m): the robot must hold the \
+                 needle from above the foam",
+                base.x,
+                base.y,
+                base.z,
+                base.z - self.foam_top_z_m,
+                self.foam_top_z_m
+            )));
+        }
+        Ok(())
+    }
+
     /// Phase 2: completes the step begun by [`Insertion::begin_step_with`] with the base translated
     /// by `dq_m`. On error (solver failure, divergence) the message names the step and the
     /// committed state is left as it was.
@@ -49,7 +71,10 @@ impl Insertion {
             ));
         }
         self.check_command(dq_m)?;
-        let out = self.finish_inner(dq_m).map_err(|e| self.at_step(e));
+        let out = self
+            .check_base_above_foam(dq_m)
+            .and_then(|()| self.finish_inner(dq_m))
+            .map_err(|e| self.at_step(e));
         self.work.begun = false;
         out
     }

@@ -121,6 +121,9 @@ pub struct Insertion {
     pub(crate) time_s: f64,
     /// `[tissue.motion]`, evaluated (a recording read once, here).
     pub(crate) support_motion: Option<SupportMotion>,
+    /// Height of the foam's top face at rest (m, world `z`; `z` points down into the foam): the
+    /// robot holds the needle from above it.
+    pub(crate) foam_top_z_m: f64,
 }
 
 impl std::fmt::Debug for Insertion {
@@ -173,6 +176,7 @@ impl Insertion {
             .as_ref()
             .map(|m| m.support_motion())
             .transpose()?;
+        let foam_top_z_m = tissue.mesh().bounding_box().0.z;
         Ok(Self {
             config,
             tissue,
@@ -187,6 +191,7 @@ impl Insertion {
             step_index: 0,
             time_s: 0.0,
             support_motion,
+            foam_top_z_m,
         })
     }
 

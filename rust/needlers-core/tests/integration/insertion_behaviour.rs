@@ -269,3 +269,38 @@ fn commands_beyond_the_speed_limit_are_rejected() {
     assert!(err.to_string().contains("base_displacement_m[0]"), "{err}");
     assert_eq!(sim.step_index(), 0);
 }
+
+#[test]
+fn a_command_that_takes_the_base_below_the_foams_top_face_stops_and_keeps_the_state() {
+    // A 12 mm needle pushed straight down at the speed limit (1 mm per step): its base reaches the
+    // top face (z = 0) after about 12 steps, and the step that would take it further is refused.
+    let mut sim = small_scene(
+        "[needle]\nlength_m = 0.012\nelements = 6\n[controller]\nrobot_speed_limit_m_s = 0.1\n",
+    );
+    let dq = Vector3::new(0.0, 0.0, sim.step_limit_m());
+    for k in 0..40 {
+        let before = (sim.base_position_m(), sim.tip_position_m());
+        match sim.step(&dq) {
+            Ok(_) => assert!(
+                sim.base_position_m().z <= 0.0,
+                "step {k}: base below the top face"
+            ),
+            Err(err) => {
+                let message = err.to_string();
+                assert!(
+                    matches!(err, needlers_core::NeedlersError::Diverged(_)),
+                    "{message}"
+                );
+                assert!(message.contains(&format!("step {k}:")), "{message}");
+                assert!(message.contains("below the foam's top face"), "{message}");
+                assert!(before.0.z + dq.z > 0.0 && before.0.z <= 0.0, "{message}");
+                assert!(k >= 10, "refused too early, at step {k}: {message}");
+                // Nothing moved: the refused step left the committed state as it was.
+                assert_eq!(sim.step_index(), k);
+                assert_eq!((sim.base_position_m(), sim.tip_position_m()), before);
+                return;
+            }
+        }
+    }
+    panic!("the base went below the foam's top face without an error");
+}
