@@ -18,7 +18,7 @@ from needlers.trajectories import straight
 from small_case import SMALL_SCENE
 
 # The content hash of the built-in default scene that the packaged model and the published results record.
-DEFAULT_SCENE_SHA256 = "61321ed6e3985e3b11d02a1f3ee6cfa4b1b183af7c868aa3dc280f448e31622f"
+DEFAULT_SCENE_SHA256 = "7dfcd552386e29ad2f870761509225ac8f8fd9fef6a799d38212fc5a0cc15826"
 
 SINE = """
 [tissue.motion]

@@ -13,7 +13,7 @@
 //! `NEEDLERS_BENCH_SCENES=default` (or `default-curved`, `uniform-10mm`, `fine`, comma-separated)
 //! runs only those cases.
 //!
-//! Each case runs six times: with the default solver (the tissue's factorisation kept while
+//! Each case runs seven times: with the default solver (the tissue's factorisation kept while
 //! element rotations stay within `simulation.tangent_max_rotation_rad`, computed and stored in single
 //! precision,
 //! and the tissue's responses at the constraint points kept with it; key `default`), with the same
@@ -21,8 +21,9 @@
 //! again every step (the solver before they were kept; `responses-every-step`), with the
 //! straightforward refactor-every-step solver (`tangent_max_rotation_rad = 0`, double precision;
 //! `refactor-every-step`), with the default solver whose tissue element passes use two threads (an
-//! insertion running alone; `threads-2`), and with the factorisation kept to 0.02 rad, the default
-//! scene's tolerance until 2026-12-23 (`tangent-0.02`), so the ratios are measured in the same run;
+//! insertion running alone; `threads-2`), and with the factorisation kept to 0.1 rad and to 0.02 rad,
+//! the default scene's tolerances until 2026-12-24 and 2026-12-23 (`tangent-0.1`, `tangent-0.02`), so
+//! the ratios are measured in the same run;
 //! `NEEDLERS_BENCH_SOLVERS` (keys, comma-separated) runs only those. Besides the medians the table
 //! gives each stage's mean, which is what a long job pays when
 //! only some steps refactorise.
@@ -60,7 +61,7 @@ struct Solver {
     precision: Option<FactorPrecision>,
 }
 
-const SOLVERS: [Solver; 6] = [
+const SOLVERS: [Solver; 7] = [
     Solver {
         label: "default solver",
         key: "default",
@@ -99,6 +100,14 @@ const SOLVERS: [Solver; 6] = [
         tangent_rad: None,
         keep_point_responses: true,
         threads: 2,
+        precision: None,
+    },
+    Solver {
+        label: "tangent kept to 0.1 rad",
+        key: "tangent-0.1",
+        tangent_rad: Some(0.1),
+        keep_point_responses: true,
+        threads: 1,
         precision: None,
     },
     Solver {
