@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from needlers.errors import ConfigError, InvalidParameterError
+from needlers.errors import ConfigError, DivergenceError, InvalidParameterError
 from needlers.metrics import trajectory_metrics
 from needlers.rollout import run_insertion, steps_for
 from needlers.simulation import Simulator, read_scene_file
@@ -70,6 +70,27 @@ def test_commands_beyond_the_speed_limit_or_not_finite_are_refused(value: list[f
     with pytest.raises(InvalidParameterError, match="displacement"):
         sim.step_command(value)
     assert sim.step_index == 0
+
+
+def test_a_command_taking_the_base_below_the_foams_top_face_stops_the_run_and_keeps_the_state() -> None:
+    # A 12 mm needle pushed down at 1 mm per step: its base reaches the top face (z = 0) after about 12 steps.
+    sim = Simulator(
+        "[tissue]\ncells = [4, 4, 6]\n[needle]\nlength_m = 0.012\nelements = 6\n"
+        "[controller]\nrobot_speed_limit_m_s = 0.1\n"
+    )
+    down = [0.0, 0.0, sim.step_limit_m]
+    for _ in range(40):
+        before = sim.base_position_m.copy()
+        if before[2] + down[2] > 0.0:
+            break
+        sim.step_command(down)
+    else:
+        pytest.fail("the base never reached the top face")
+    steps = sim.step_index
+    with pytest.raises(DivergenceError, match=rf"step {steps}: .*below the foam's top face"):
+        sim.step_command(down)
+    assert sim.step_index == steps
+    np.testing.assert_array_equal(sim.base_position_m, before)
 
 
 @pytest.mark.parametrize("ahead", [[np.nan, 0.0, 0.01], [0.0, 0.01]])
