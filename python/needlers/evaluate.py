@@ -49,7 +49,7 @@ from needlers.provenance import check_model_scene
 from needlers.recipes import training_of
 from needlers.rollout import ElmController, run_insertion, steps_for
 from needlers.scenes import resolve_scene
-from needlers.simulation import Simulator, StepReport
+from needlers.simulation import Simulator
 from needlers.training import PAPER_TEST_RMSE_MM
 from needlers.trajectories import Trajectory, curved_set
 
@@ -214,15 +214,17 @@ def _run_task(task: _Task) -> _Outcome:
     try:
         trajectory = Trajectory.from_dict(task.trajectory)
         controller: Any = ElmController(task.model) if task.model is not None else "inverse"
-        state: dict[str, Any] = {}
-
-        def keep_final(sim: Simulator, report: StepReport, row: dict[str, Any]) -> None:
-            state["tip_mm"] = [float(v) * 1e3 for v in report.tip_position_m]
-            state["punctured"] = bool(report.punctured)
-
+        # The simulator, kept to read the state after the last step (a per-step report callback would
+        # build a log row at every step for nothing).
+        simulators: list[Simulator] = []
         frame = run_insertion(
-            trajectory, scene_toml=task.scene_toml, controller=controller, on_report=keep_final
+            trajectory, scene_toml=task.scene_toml, controller=controller, on_start=simulators.append
         )
+        sim = simulators[0]
+        state = {
+            "tip_mm": [float(v) * 1e3 for v in sim.tip_position_m],
+            "punctured": bool(sim.punctured),
+        }
     except Exception as error:  # one failing run must not stop the others
         return _Outcome(task.path, None, {}, f"{type(error).__name__}: {error}")
     return _Outcome(task.path, frame, state, None)
