@@ -1,0 +1,527 @@
+//! Linear against quadratic tetrahedra for the foam's field beside a needle-like line load: the
+//! static, small-strain displacement of the default scene's foam block (100 x 100 x 140 mm, 10 kPa,
+//! nu 0.3, bottom and side walls fixed) under a uniform lateral line load along the insertion axis,
+//! on uniform grids split into six tetrahedra each (the scenes' split), with 4-node (P1) or 10-node
+//! (P2, edge midpoints) elements. It prints, per mesh, its nodes, reduced DOFs, the stored entries of
+//! the matrix and of its Cholesky factor (the scenes' nested-dissection ordering), and the load-wise
+//! displacement at fixed material points 10, 15 and 20 mm from the axis: the quantity of the
+//! convergence study that keeps the default scene's mesh at 7 mm.
+//!
+//! A P2 grid of spacing `h` has exactly the nodes of the P1 grid of spacing `h / 2`, so the two
+//! element orders compare at equal node counts; the finest P2 grid is the reference.
+//!
+//! Run: `cargo run --release -p needlers-core --example element_order` (`LOAD_DEPTH_MM`, default
+//! 80: the loaded length of the axis from the top face; `FINEST=0` skips the finest grids of each
+//! order, whose factor takes a few GB).
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use nalgebra::{Matrix3, Vector3};
+use needlers_core::sparse::{nested_dissection, BlockPattern, FactorKind, SparseCholesky};
+
+/// The default scene's foam (m, Pa).
+const HALF_WIDTH_M: f64 = 0.05;
+const DEPTH_M: f64 = 0.14;
+const YOUNG_PA: f64 = 10_000.0;
+const POISSON: f64 = 0.3;
+/// Lateral line load (N/m along the axis), in `+x`: 0.4 N over 80 mm, the size of the convergence
+/// study's pivot force sum (the response is linear, so only the ratios between meshes matter).
+const LINE_LOAD_N_M: f64 = 5.0;
+
+/// Directions from the axis (unit, `+x` along the load, `+y` across it), distances from it (m) and
+/// depths (m) of the probes.
+const PROBE_DIRECTIONS: [(&str, [f64; 2]); 2] = [("along", [1.0, 0.0]), ("across", [0.0, 1.0])];
+const PROBE_RADII_M: [f64; 3] = [0.010, 0.015, 0.020];
+const PROBE_DEPTHS_M: [f64; 3] = [0.02, 0.04, 0.06];
+
+/// The six tetrahedra of a cell, as paths from corner `(0,0,0)` to `(1,1,1)` along the axes in the
+/// order given (Kuhn's split: the same diagonal in every cell, so the mesh is conforming).
+const AXIS_ORDERS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
+
+/// A P2 element's edges, by local vertex: node `4 + k` is the midpoint of `EDGES[k]`.
+const EDGES: [[usize; 2]; 6] = [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]];
+
+/// The degree-2 rule on a tetrahedron: four points `(a, b, b, b)` and permutations, equal weights.
+const GAUSS_A: f64 = 0.585_410_196_624_968_5;
+const GAUSS_B: f64 = 0.138_196_601_125_010_5;
+
+struct Mesh {
+    /// Node positions (m): the grid's vertices, then (P2) the edge midpoints.
+    nodes: Vec<Vector3<f64>>,
+    /// Element nodes: 4 vertices, then (P2) the midpoints of `EDGES`.
+    elements: Vec<Vec<usize>>,
+    /// Cells per axis and their widths (m).
+    cells: [usize; 3],
+    spacing: [f64; 3],
+    quadratic: bool,
+}
+
+impl Mesh {
+    fn new(cells: [usize; 3], quadratic: bool) -> Mesh {
+        let spacing = [
+            2.0 * HALF_WIDTH_M / cells[0] as f64,
+            2.0 * HALF_WIDTH_M / cells[1] as f64,
+            DEPTH_M / cells[2] as f64,
+        ];
+        let vertex = |i: usize, j: usize, k: usize| i + (cells[0] + 1) * (j + (cells[1] + 1) * k);
+        let mut nodes = Vec::new();
+        for k in 0..=cells[2] {
+            for j in 0..=cells[1] {
+                for i in 0..=cells[0] {
+                    nodes.push(Vector3::new(
+                        -HALF_WIDTH_M + i as f64 * spacing[0],
+                        -HALF_WIDTH_M + j as f64 * spacing[1],
+                        k as f64 * spacing[2],
+                    ));
+                }
+            }
+        }
+        let mut midpoints: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut elements = Vec::new();
+        for k in 0..cells[2] {
+            for j in 0..cells[1] {
+                for i in 0..cells[0] {
+                    for order in AXIS_ORDERS {
+                        let mut corner = [i, j, k];
+                        let mut tet = vec![vertex(i, j, k)];
+                        for axis in order {
+                            corner[axis] += 1;
+                            tet.push(vertex(corner[0], corner[1], corner[2]));
+                        }
+                        if quadratic {
+                            for [a, b] in EDGES {
+                                let key = (tet[a].min(tet[b]), tet[a].max(tet[b]));
+                                let id = *midpoints.entry(key).or_insert_with(|| {
+                                    nodes.push(0.5 * (nodes[key.0] + nodes[key.1]));
+                                    nodes.len() - 1
+                                });
+                                tet.push(id);
+                            }
+                        }
+                        elements.push(tet);
+                    }
+                }
+            }
+        }
+        Mesh {
+            nodes,
+            elements,
+            cells,
+            spacing,
+            quadratic,
+        }
+    }
+
+    /// Whether a node lies on a fixed wall (the sides and the bottom).
+    fn fixed(&self, p: &Vector3<f64>) -> bool {
+        let tol = 1e-9;
+        p.x.abs() > HALF_WIDTH_M - tol || p.y.abs() > HALF_WIDTH_M - tol || p.z > DEPTH_M - tol
+    }
+
+    /// Barycentric coordinates of `p` in element `e`.
+    fn barycentric(&self, e: usize, p: &Vector3<f64>) -> [f64; 4] {
+        let v = &self.elements[e];
+        let x0 = self.nodes[v[0]];
+        let m = Matrix3::from_columns(&[
+            self.nodes[v[1]] - x0,
+            self.nodes[v[2]] - x0,
+            self.nodes[v[3]] - x0,
+        ]);
+        let l = m.try_inverse().expect("a non-degenerate element") * (p - x0);
+        [1.0 - l.x - l.y - l.z, l.x, l.y, l.z]
+    }
+
+    /// The element holding `p` and its barycentric coordinates (all >= 0 up to round-off).
+    fn locate(&self, p: &Vector3<f64>) -> (usize, [f64; 4]) {
+        let cell = |axis: usize, x: f64, lo: f64| {
+            (((x - lo) / self.spacing[axis]).floor() as usize).min(self.cells[axis] - 1)
+        };
+        let (i, j, k) = (
+            cell(0, p.x, -HALF_WIDTH_M),
+            cell(1, p.y, -HALF_WIDTH_M),
+            cell(2, p.z, 0.0),
+        );
+        let first = 6 * (i + self.cells[0] * (j + self.cells[1] * k));
+        (first..first + 6)
+            .map(|e| (e, self.barycentric(e, p)))
+            .max_by(|a, b| min4(&a.1).total_cmp(&min4(&b.1)))
+            .expect("six elements per cell")
+    }
+}
+
+fn min4(l: &[f64; 4]) -> f64 {
+    l.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// Shape functions of an element at barycentric coordinates `l`.
+fn shape(l: &[f64; 4], quadratic: bool) -> Vec<f64> {
+    if !quadratic {
+        return l.to_vec();
+    }
+    let mut n: Vec<f64> = l.iter().map(|&li| li * (2.0 * li - 1.0)).collect();
+    n.extend(EDGES.iter().map(|&[a, b]| 4.0 * l[a] * l[b]));
+    n
+}
+
+/// Shape-function gradients (1/m) at barycentric coordinates `l`, from the barycentric
+/// coordinates' gradients `g`.
+fn shape_gradients(l: &[f64; 4], g: &[Vector3<f64>; 4], quadratic: bool) -> Vec<Vector3<f64>> {
+    if !quadratic {
+        return g.to_vec();
+    }
+    let mut d: Vec<Vector3<f64>> = (0..4).map(|i| g[i] * (4.0 * l[i] - 1.0)).collect();
+    d.extend(
+        EDGES
+            .iter()
+            .map(|&[a, b]| (g[b] * l[a] + g[a] * l[b]) * 4.0),
+    );
+    d
+}
+
+/// Isotropic small-strain stiffness of element `e` (row-major, `3 n x 3 n`, `n` its nodes).
+fn element_stiffness(mesh: &Mesh, e: usize) -> Vec<f64> {
+    let v = &mesh.elements[e];
+    let x0 = mesh.nodes[v[0]];
+    let jac = Matrix3::from_columns(&[
+        mesh.nodes[v[1]] - x0,
+        mesh.nodes[v[2]] - x0,
+        mesh.nodes[v[3]] - x0,
+    ]);
+    let volume = jac.determinant().abs() / 6.0;
+    let inv = jac.try_inverse().expect("a non-degenerate element");
+    // Gradients of the barycentric coordinates: rows of J^-1, and minus their sum.
+    let (g1, g2, g3) = (
+        inv.row(0).transpose(),
+        inv.row(1).transpose(),
+        inv.row(2).transpose(),
+    );
+    let g = [-(g1 + g2 + g3), g1, g2, g3];
+    let (lambda, mu) = lame();
+    let n = v.len();
+    let mut k = vec![0.0; 9 * n * n];
+    let points: Vec<[f64; 4]> = if mesh.quadratic {
+        (0..4)
+            .map(|q| {
+                let mut l = [GAUSS_B; 4];
+                l[q] = GAUSS_A;
+                l
+            })
+            .collect()
+    } else {
+        vec![[0.25; 4]]
+    };
+    let weight = volume / points.len() as f64;
+    for l in &points {
+        let d = shape_gradients(l, &g, mesh.quadratic);
+        for a in 0..n {
+            for b in 0..n {
+                let dot = d[a].dot(&d[b]);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let mut value = lambda * d[a][i] * d[b][j] + mu * d[a][j] * d[b][i];
+                        if i == j {
+                            value += mu * dot;
+                        }
+                        k[(3 * a + i) * 3 * n + 3 * b + j] += weight * value;
+                    }
+                }
+            }
+        }
+    }
+    k
+}
+
+/// Consistent nodal forces (N) of the line load along the axis `x = y = 0`, `0 <= z <= depth_m`.
+fn line_load(mesh: &Mesh, depth_m: f64) -> Vec<Vector3<f64>> {
+    let mut f = vec![Vector3::zeros(); mesh.nodes.len()];
+    let on_axis = |p: &Vector3<f64>| p.x.abs() < 1e-9 && p.y.abs() < 1e-9;
+    // Every axis edge belongs to several elements: load each edge once.
+    let mut seen = std::collections::HashSet::new();
+    for tet in &mesh.elements {
+        for (k, &[a, b]) in EDGES.iter().enumerate() {
+            let (pa, pb) = (mesh.nodes[tet[a]], mesh.nodes[tet[b]]);
+            let key = (tet[a].min(tet[b]), tet[a].max(tet[b]));
+            if !(on_axis(&pa) && on_axis(&pb)) || pa.z.max(pb.z) > depth_m + 1e-9 {
+                continue;
+            }
+            if !seen.insert(key) {
+                continue;
+            }
+            let force = Vector3::x() * (LINE_LOAD_N_M * (pa.z - pb.z).abs());
+            if mesh.quadratic {
+                f[tet[a]] += force / 6.0;
+                f[tet[b]] += force / 6.0;
+                f[tet[4 + k]] += force * (2.0 / 3.0);
+            } else {
+                f[tet[a]] += force / 2.0;
+                f[tet[b]] += force / 2.0;
+            }
+        }
+    }
+    f
+}
+
+struct Solved {
+    nodes: usize,
+    dofs: usize,
+    matrix_nnz: usize,
+    factor_nnz: usize,
+    factor_s: f64,
+    /// Load-wise displacement (m) at each probe: direction, then radius, then depth.
+    probes: Vec<f64>,
+}
+
+fn solve(mesh: &Mesh, depth_m: f64) -> needlers_core::Result<Solved> {
+    // Free nodes, numbered in node order.
+    let mut free_of_node = vec![None; mesh.nodes.len()];
+    let mut free_nodes = Vec::new();
+    for (i, p) in mesh.nodes.iter().enumerate() {
+        if !mesh.fixed(p) {
+            free_of_node[i] = Some(free_nodes.len());
+            free_nodes.push(i);
+        }
+    }
+    let groups: Vec<Vec<usize>> = mesh
+        .elements
+        .iter()
+        .map(|tet| tet.iter().filter_map(|&n| free_of_node[n]).collect())
+        .collect();
+    let coords: Vec<Vector3<f64>> = free_nodes.iter().map(|&n| mesh.nodes[n]).collect();
+    let mut neighbours = vec![Vec::new(); free_nodes.len()];
+    for g in &groups {
+        for &a in g {
+            neighbours[a].extend(g.iter().copied().filter(|&b| b != a));
+        }
+    }
+    for list in &mut neighbours {
+        list.sort_unstable();
+        list.dedup();
+    }
+    // The scenes' ordering: nested dissection of the nodes, the pattern stored in that order.
+    let order = nested_dissection(&coords, &neighbours);
+    let mut position = vec![0; order.len()];
+    for (k, &node) in order.iter().enumerate() {
+        position[node] = k;
+    }
+    let permuted: Vec<Vec<usize>> = groups
+        .iter()
+        .map(|g| g.iter().map(|&k| position[k]).collect())
+        .collect();
+    let pattern = BlockPattern::from_groups(free_nodes.len(), permuted.iter().map(Vec::as_slice));
+    let mut values = vec![0.0; pattern.nnz()];
+    for (e, tet) in mesh.elements.iter().enumerate() {
+        let k = element_stiffness(mesh, e);
+        let n = tet.len();
+        for a in 0..n {
+            let Some(ra) = free_of_node[tet[a]].map(|f| position[f]) else {
+                continue;
+            };
+            for b in 0..n {
+                let Some(rb) = free_of_node[tet[b]].map(|f| position[f]) else {
+                    continue;
+                };
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let (row, col) = (3 * ra + i, 3 * rb + j);
+                        if row < col {
+                            continue;
+                        }
+                        let slot = pattern.slot(row, col).expect("coupled nodes are stored");
+                        values[slot] += k[(3 * a + i) * 3 * n + 3 * b + j];
+                    }
+                }
+            }
+        }
+    }
+    let dof_of_index: Vec<usize> = order
+        .iter()
+        .flat_map(|&k| [3 * k, 3 * k + 1, 3 * k + 2])
+        .collect();
+    let mut cholesky =
+        SparseCholesky::with_permuted_pattern(&pattern, FactorKind::Auto, &dof_of_index)?;
+    let t0 = Instant::now();
+    cholesky.factorize(&values)?;
+    let factor_s = t0.elapsed().as_secs_f64();
+    let load = line_load(mesh, depth_m);
+    let mut u: Vec<f64> = free_nodes
+        .iter()
+        .flat_map(|&n| [load[n].x, load[n].y, load[n].z])
+        .collect();
+    cholesky.solve_in_place(&mut u)?;
+    let mut probes = Vec::new();
+    for (_, [dx, dy]) in PROBE_DIRECTIONS {
+        for (r, z) in PROBE_RADII_M
+            .iter()
+            .flat_map(|&r| PROBE_DEPTHS_M.iter().map(move |&z| (r, z)))
+        {
+            let p = Vector3::new(dx * r, dy * r, z);
+            let (e, l) = mesh.locate(&p);
+            let n = shape(&l, mesh.quadratic);
+            let ux: f64 = mesh.elements[e]
+                .iter()
+                .zip(&n)
+                .filter_map(|(&node, &w)| free_of_node[node].map(|f| w * u[3 * f]))
+                .sum();
+            probes.push(ux);
+        }
+    }
+    Ok(Solved {
+        nodes: mesh.nodes.len(),
+        dofs: 3 * free_nodes.len(),
+        matrix_nnz: pattern.nnz(),
+        factor_nnz: cholesky.factor_nnz(),
+        factor_s,
+        probes,
+    })
+}
+
+/// The patch test of an element order: under a linear displacement field `u = A x` every element
+/// carries the same uniform stress `sigma`, so the assembled forces `K u` cancel at the nodes inside
+/// the block, and the strain energy `u^T K u` is `sigma : epsilon` times the block's volume. Returns
+/// the largest interior force over the largest force on the boundary, and the energy's relative
+/// error.
+fn patch_test(quadratic: bool) -> (f64, f64) {
+    let mesh = Mesh::new([2, 2, 2], quadratic);
+    let a = Matrix3::new(
+        0.010, 0.004, -0.002, 0.003, -0.006, 0.005, 0.001, 0.002, 0.008,
+    );
+    let u: Vec<Vector3<f64>> = mesh.nodes.iter().map(|x| a * x).collect();
+    let mut f: Vec<Vector3<f64>> = vec![Vector3::zeros(); mesh.nodes.len()];
+    for (e, tet) in mesh.elements.iter().enumerate() {
+        let k = element_stiffness(&mesh, e);
+        let n = tet.len();
+        for (p, &na) in tet.iter().enumerate() {
+            for (q, &nb) in tet.iter().enumerate() {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        f[na][i] += k[(3 * p + i) * 3 * n + 3 * q + j] * u[nb][j];
+                    }
+                }
+            }
+        }
+    }
+    let tol = 1e-9;
+    let on_boundary = |x: &Vector3<f64>| {
+        x.x.abs() > HALF_WIDTH_M - tol
+            || x.y.abs() > HALF_WIDTH_M - tol
+            || x.z < tol
+            || x.z > DEPTH_M - tol
+    };
+    let (mut inside, mut outside) = (0.0_f64, 0.0_f64);
+    for (x, force) in mesh.nodes.iter().zip(&f) {
+        if on_boundary(x) {
+            outside = outside.max(force.norm());
+        } else {
+            inside = inside.max(force.norm());
+        }
+    }
+    let energy: f64 = u.iter().zip(&f).map(|(u, f)| u.dot(f)).sum();
+    let strain = 0.5 * (a + a.transpose());
+    let (lambda, mu) = lame();
+    let stress = Matrix3::identity() * (lambda * strain.trace()) + strain * (2.0 * mu);
+    let volume = 4.0 * HALF_WIDTH_M * HALF_WIDTH_M * DEPTH_M;
+    let exact = volume * stress.component_mul(&strain).sum();
+    (inside / outside, (energy - exact).abs() / exact)
+}
+
+/// Lame's parameters of the foam (Pa).
+fn lame() -> (f64, f64) {
+    (
+        YOUNG_PA * POISSON / ((1.0 + POISSON) * (1.0 - 2.0 * POISSON)),
+        YOUNG_PA / (2.0 * (1.0 + POISSON)),
+    )
+}
+
+fn main() -> needlers_core::Result<()> {
+    for quadratic in [false, true] {
+        let (forces, energy) = patch_test(quadratic);
+        let order = if quadratic { "P2" } else { "P1" };
+        eprintln!(
+            "patch test, {order}: interior / boundary force {forces:.1e}, strain energy off by {energy:.1e}"
+        );
+        if forces > 1e-10 || energy > 1e-10 {
+            return Err(needlers_core::NeedlersError::Solver(format!(
+                "the {order} patch test fails (interior / boundary force {forces:e}, energy off by \
+                 {energy:e}): the element is wrong"
+            )));
+        }
+    }
+    let depth_m = std::env::var("LOAD_DEPTH_MM")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .map_or(0.08, |mm| 1e-3 * mm);
+    let finest = !matches!(std::env::var("FINEST").as_deref(), Ok("0"));
+    // (label, cells per axis, quadratic); even counts across keep the axis on grid lines. P2 on a
+    // grid has the nodes of P1 on the grid twice as fine, so the rows pair up by node count.
+    let mut meshes = vec![
+        ("P1 10 mm", [10, 10, 14], false),
+        ("P1 7.1 mm", [14, 14, 20], false),
+        ("P1 5 mm", [20, 20, 28], false),
+        ("P2 16.7 mm", [6, 6, 8], true),
+        ("P2 12.5 mm", [8, 8, 12], true),
+        ("P2 10 mm", [10, 10, 14], true),
+    ];
+    if finest {
+        meshes.push(("P1 3.6 mm", [28, 28, 40], false));
+        meshes.push(("P2 7.1 mm", [14, 14, 20], true));
+    }
+    let mut results = Vec::new();
+    for (label, cells, quadratic) in &meshes {
+        let mesh = Mesh::new(*cells, *quadratic);
+        let solved = solve(&mesh, depth_m)?;
+        eprintln!(
+            "{label}: {} nodes, factorised in {:.2} s",
+            solved.nodes, solved.factor_s
+        );
+        results.push((label, solved));
+    }
+    let reference = &results
+        .iter()
+        .find(|(label, _)| **label == if finest { "P2 7.1 mm" } else { "P2 10 mm" })
+        .expect("the reference mesh is in the list")
+        .1
+        .probes
+        .clone();
+    println!(
+        "load {LINE_LOAD_N_M} N/m in x along x = y = 0 from z = 0 to {:.0} mm; u_x (um) at 10, 15 and 20 mm \
+         from the axis along the load (x) and across it (y), each the mean over z = 20, 40, 60 mm, and \
+         its difference to the finest P2 grid",
+        1e3 * depth_m
+    );
+    let mut header = String::from("| mesh | nodes | DOFs | matrix entries | factor entries |");
+    let mut rule = String::from("|---|---:|---:|---:|---:|");
+    for (direction, _) in PROBE_DIRECTIONS {
+        for r in PROBE_RADII_M {
+            header.push_str(&format!(" {direction} {:.0} mm |", 1e3 * r));
+            rule.push_str("---:|");
+        }
+    }
+    println!("{header}\n{rule}");
+    let d = PROBE_DEPTHS_M.len();
+    let mean =
+        |v: &[f64], probe: usize| v[probe * d..(probe + 1) * d].iter().sum::<f64>() / d as f64;
+    for (label, s) in &results {
+        let mut row = format!(
+            "| {label} | {} | {} | {} | {} |",
+            s.nodes, s.dofs, s.matrix_nnz, s.factor_nnz
+        );
+        for probe in 0..PROBE_DIRECTIONS.len() * PROBE_RADII_M.len() {
+            let (value, reference) = (mean(&s.probes, probe), mean(reference, probe));
+            row.push_str(&format!(
+                " {:.1} ({:+.1} %) |",
+                1e6 * value,
+                100.0 * (value - reference) / reference.abs()
+            ));
+        }
+        println!("{row}");
+    }
+    Ok(())
+}
