@@ -1,7 +1,7 @@
 //! Linear against quadratic tetrahedra for the foam's field beside a needle-like line load: the
 //! static, small-strain displacement of the default scene's foam block (100 x 100 x 140 mm, 10 kPa,
 //! nu 0.3, bottom and side walls fixed) under a uniform lateral line load along the insertion axis,
-//! on uniform grids split into six tetrahedra each (the scenes' split), with 4-node (P1) or 10-node
+//! on uniform grids split into six tetrahedra each (the scenes' box mesh), with 4-node (P1) or 10-node
 //! (P2, edge midpoints) elements. It prints, per mesh, its nodes, reduced DOFs, the stored entries of
 //! the matrix and of its Cholesky factor (the scenes' nested-dissection ordering), and the load-wise
 //! displacement at fixed material points 10, 15 and 20 mm from the axis: the quantity of the
@@ -18,6 +18,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use nalgebra::{Matrix3, Vector3};
+use needlers_core::mesh::{box_mesh, TetMesh};
 use needlers_core::sparse::{nested_dissection, BlockPattern, FactorKind, SparseCholesky};
 
 /// The default scene's foam (m, Pa).
@@ -35,17 +36,6 @@ const PROBE_DIRECTIONS: [(&str, [f64; 2]); 2] = [("along", [1.0, 0.0]), ("across
 const PROBE_RADII_M: [f64; 3] = [0.010, 0.015, 0.020];
 const PROBE_DEPTHS_M: [f64; 3] = [0.02, 0.04, 0.06];
 
-/// The six tetrahedra of a cell, as paths from corner `(0,0,0)` to `(1,1,1)` along the axes in the
-/// order given (Kuhn's split: the same diagonal in every cell, so the mesh is conforming).
-const AXIS_ORDERS: [[usize; 3]; 6] = [
-    [0, 1, 2],
-    [0, 2, 1],
-    [1, 0, 2],
-    [1, 2, 0],
-    [2, 0, 1],
-    [2, 1, 0],
-];
-
 /// A P2 element's edges, by local vertex: node `4 + k` is the midpoint of `EDGES[k]`.
 const EDGES: [[usize; 2]; 6] = [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]];
 
@@ -54,70 +44,41 @@ const GAUSS_A: f64 = 0.585_410_196_624_968_5;
 const GAUSS_B: f64 = 0.138_196_601_125_010_5;
 
 struct Mesh {
-    /// Node positions (m): the grid's vertices, then (P2) the edge midpoints.
+    /// The scenes' box mesh of the grid's vertices (its node order and locator).
+    vertices: TetMesh,
+    /// Node positions (m): the vertices, then (P2) the edge midpoints.
     nodes: Vec<Vector3<f64>>,
-    /// Element nodes: 4 vertices, then (P2) the midpoints of `EDGES`.
+    /// Element nodes: the 4 vertices of the box mesh's element, then (P2) the midpoints of `EDGES`.
     elements: Vec<Vec<usize>>,
-    /// Cells per axis and their widths (m).
-    cells: [usize; 3],
-    spacing: [f64; 3],
     quadratic: bool,
 }
 
 impl Mesh {
-    fn new(cells: [usize; 3], quadratic: bool) -> Mesh {
-        let spacing = [
-            2.0 * HALF_WIDTH_M / cells[0] as f64,
-            2.0 * HALF_WIDTH_M / cells[1] as f64,
-            DEPTH_M / cells[2] as f64,
-        ];
-        let vertex = |i: usize, j: usize, k: usize| i + (cells[0] + 1) * (j + (cells[1] + 1) * k);
-        let mut nodes = Vec::new();
-        for k in 0..=cells[2] {
-            for j in 0..=cells[1] {
-                for i in 0..=cells[0] {
-                    nodes.push(Vector3::new(
-                        -HALF_WIDTH_M + i as f64 * spacing[0],
-                        -HALF_WIDTH_M + j as f64 * spacing[1],
-                        k as f64 * spacing[2],
-                    ));
-                }
-            }
-        }
+    fn new(cells: [usize; 3], quadratic: bool) -> needlers_core::Result<Mesh> {
+        let vertices = box_mesh([2.0 * HALF_WIDTH_M, 2.0 * HALF_WIDTH_M, DEPTH_M], cells)?;
+        let mut nodes = vertices.nodes().to_vec();
         let mut midpoints: HashMap<(usize, usize), usize> = HashMap::new();
-        let mut elements = Vec::new();
-        for k in 0..cells[2] {
-            for j in 0..cells[1] {
-                for i in 0..cells[0] {
-                    for order in AXIS_ORDERS {
-                        let mut corner = [i, j, k];
-                        let mut tet = vec![vertex(i, j, k)];
-                        for axis in order {
-                            corner[axis] += 1;
-                            tet.push(vertex(corner[0], corner[1], corner[2]));
-                        }
-                        if quadratic {
-                            for [a, b] in EDGES {
-                                let key = (tet[a].min(tet[b]), tet[a].max(tet[b]));
-                                let id = *midpoints.entry(key).or_insert_with(|| {
-                                    nodes.push(0.5 * (nodes[key.0] + nodes[key.1]));
-                                    nodes.len() - 1
-                                });
-                                tet.push(id);
-                            }
-                        }
-                        elements.push(tet);
-                    }
+        let mut elements = Vec::with_capacity(vertices.tet_count());
+        for tet in vertices.tets() {
+            let mut element = tet.to_vec();
+            if quadratic {
+                for [a, b] in EDGES {
+                    let key = (tet[a].min(tet[b]), tet[a].max(tet[b]));
+                    let id = *midpoints.entry(key).or_insert_with(|| {
+                        nodes.push(0.5 * (nodes[key.0] + nodes[key.1]));
+                        nodes.len() - 1
+                    });
+                    element.push(id);
                 }
             }
+            elements.push(element);
         }
-        Mesh {
+        Ok(Mesh {
+            vertices,
             nodes,
             elements,
-            cells,
-            spacing,
             quadratic,
-        }
+        })
     }
 
     /// Whether a node lies on a fixed wall (the sides and the bottom).
@@ -125,40 +86,6 @@ impl Mesh {
         let tol = 1e-9;
         p.x.abs() > HALF_WIDTH_M - tol || p.y.abs() > HALF_WIDTH_M - tol || p.z > DEPTH_M - tol
     }
-
-    /// Barycentric coordinates of `p` in element `e`.
-    fn barycentric(&self, e: usize, p: &Vector3<f64>) -> [f64; 4] {
-        let v = &self.elements[e];
-        let x0 = self.nodes[v[0]];
-        let m = Matrix3::from_columns(&[
-            self.nodes[v[1]] - x0,
-            self.nodes[v[2]] - x0,
-            self.nodes[v[3]] - x0,
-        ]);
-        let l = m.try_inverse().expect("a non-degenerate element") * (p - x0);
-        [1.0 - l.x - l.y - l.z, l.x, l.y, l.z]
-    }
-
-    /// The element holding `p` and its barycentric coordinates (all >= 0 up to round-off).
-    fn locate(&self, p: &Vector3<f64>) -> (usize, [f64; 4]) {
-        let cell = |axis: usize, x: f64, lo: f64| {
-            (((x - lo) / self.spacing[axis]).floor() as usize).min(self.cells[axis] - 1)
-        };
-        let (i, j, k) = (
-            cell(0, p.x, -HALF_WIDTH_M),
-            cell(1, p.y, -HALF_WIDTH_M),
-            cell(2, p.z, 0.0),
-        );
-        let first = 6 * (i + self.cells[0] * (j + self.cells[1] * k));
-        (first..first + 6)
-            .map(|e| (e, self.barycentric(e, p)))
-            .max_by(|a, b| min4(&a.1).total_cmp(&min4(&b.1)))
-            .expect("six elements per cell")
-    }
-}
-
-fn min4(l: &[f64; 4]) -> f64 {
-    l.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
 /// Shape functions of an element at barycentric coordinates `l`.
@@ -363,7 +290,10 @@ fn solve(mesh: &Mesh, depth_m: f64) -> needlers_core::Result<Solved> {
             .flat_map(|&r| PROBE_DEPTHS_M.iter().map(move |&z| (r, z)))
         {
             let p = Vector3::new(dx * r, dy * r, z);
-            let (e, l) = mesh.locate(&p);
+            let (e, l) = mesh
+                .vertices
+                .locate(&p)
+                .expect("the probes lie inside the foam");
             let n = shape(&l, mesh.quadratic);
             let ux: f64 = mesh.elements[e]
                 .iter()
@@ -388,8 +318,8 @@ fn solve(mesh: &Mesh, depth_m: f64) -> needlers_core::Result<Solved> {
 /// the block, and the strain energy `u^T K u` is `sigma : epsilon` times the block's volume. Returns
 /// the largest interior force over the largest force on the boundary, and the energy's relative
 /// error.
-fn patch_test(quadratic: bool) -> (f64, f64) {
-    let mesh = Mesh::new([2, 2, 2], quadratic);
+fn patch_test(quadratic: bool) -> needlers_core::Result<(f64, f64)> {
+    let mesh = Mesh::new([2, 2, 2], quadratic)?;
     let a = Matrix3::new(
         0.010, 0.004, -0.002, 0.003, -0.006, 0.005, 0.001, 0.002, 0.008,
     );
@@ -429,7 +359,7 @@ fn patch_test(quadratic: bool) -> (f64, f64) {
     let stress = Matrix3::identity() * (lambda * strain.trace()) + strain * (2.0 * mu);
     let volume = 4.0 * HALF_WIDTH_M * HALF_WIDTH_M * DEPTH_M;
     let exact = volume * stress.component_mul(&strain).sum();
-    (inside / outside, (energy - exact).abs() / exact)
+    Ok((inside / outside, (energy - exact).abs() / exact))
 }
 
 /// Lame's parameters of the foam (Pa).
@@ -442,7 +372,7 @@ fn lame() -> (f64, f64) {
 
 fn main() -> needlers_core::Result<()> {
     for quadratic in [false, true] {
-        let (forces, energy) = patch_test(quadratic);
+        let (forces, energy) = patch_test(quadratic)?;
         let order = if quadratic { "P2" } else { "P1" };
         eprintln!(
             "patch test, {order}: interior / boundary force {forces:.1e}, strain energy off by {energy:.1e}"
@@ -475,7 +405,7 @@ fn main() -> needlers_core::Result<()> {
     }
     let mut results = Vec::new();
     for (label, cells, quadratic) in &meshes {
-        let mesh = Mesh::new(*cells, *quadratic);
+        let mesh = Mesh::new(*cells, *quadratic)?;
         let solved = solve(&mesh, depth_m)?;
         eprintln!(
             "{label}: {} nodes, factorised in {:.2} s",
