@@ -1,6 +1,6 @@
 //! Linear against quadratic tetrahedra for the foam's field beside a needle-like line load: the
-//! static, small-strain displacement of the default scene's foam block (100 x 100 x 140 mm, 10 kPa,
-//! nu 0.3, bottom and side walls fixed) under a uniform lateral line load along the insertion axis,
+//! static, small-strain displacement of the default scene's foam block (its size, Young's modulus,
+//! Poisson's ratio and fixed faces) under a uniform lateral line load along the insertion axis,
 //! on uniform grids split into six tetrahedra each (the scenes' box mesh), with 4-node (P1) or 10-node
 //! (P2, edge midpoints) elements. It prints, per mesh, its nodes, reduced DOFs, the stored entries of
 //! the matrix and of its Cholesky factor (the scenes' nested-dissection ordering), and the load-wise
@@ -12,20 +12,16 @@
 //!
 //! Run: `cargo run --release -p needlers-core --example element_order` (`LOAD_DEPTH_MM`, default
 //! 80: the loaded length of the axis from the top face; `FINEST=0` skips the finest grids of each
-//! order, whose factor takes a few GB).
+//! order, which take about 1 GB together).
 
 use std::collections::HashMap;
 use std::time::Instant;
 
 use nalgebra::{Matrix3, Vector3};
 use needlers_core::mesh::{box_mesh, TetMesh};
+use needlers_core::scene::{FoamFace, SceneConfig, TissueConfig};
 use needlers_core::sparse::{nested_dissection, BlockPattern, FactorKind, SparseCholesky};
 
-/// The default scene's foam (m, Pa).
-const HALF_WIDTH_M: f64 = 0.05;
-const DEPTH_M: f64 = 0.14;
-const YOUNG_PA: f64 = 10_000.0;
-const POISSON: f64 = 0.3;
 /// Lateral line load (N/m along the axis), in `+x`: 0.4 N over 80 mm, the size of the convergence
 /// study's pivot force sum (the response is linear, so only the ratios between meshes matter).
 const LINE_LOAD_N_M: f64 = 5.0;
@@ -44,6 +40,8 @@ const GAUSS_A: f64 = 0.585_410_196_624_968_5;
 const GAUSS_B: f64 = 0.138_196_601_125_010_5;
 
 struct Mesh {
+    /// The foam block: size, material and fixed faces.
+    foam: TissueConfig,
     /// The scenes' box mesh of the grid's vertices (its node order and locator).
     vertices: TetMesh,
     /// Node positions (m): the vertices, then (P2) the edge midpoints.
@@ -54,8 +52,8 @@ struct Mesh {
 }
 
 impl Mesh {
-    fn new(cells: [usize; 3], quadratic: bool) -> needlers_core::Result<Mesh> {
-        let vertices = box_mesh([2.0 * HALF_WIDTH_M, 2.0 * HALF_WIDTH_M, DEPTH_M], cells)?;
+    fn new(foam: &TissueConfig, cells: [usize; 3], quadratic: bool) -> needlers_core::Result<Mesh> {
+        let vertices = box_mesh(foam.size_m, cells)?;
         let mut nodes = vertices.nodes().to_vec();
         let mut midpoints: HashMap<(usize, usize), usize> = HashMap::new();
         let mut elements = Vec::with_capacity(vertices.tet_count());
@@ -74,6 +72,7 @@ impl Mesh {
             elements.push(element);
         }
         Ok(Mesh {
+            foam: foam.clone(),
             vertices,
             nodes,
             elements,
@@ -81,10 +80,37 @@ impl Mesh {
         })
     }
 
-    /// Whether a node lies on a fixed wall (the sides and the bottom).
+    /// Whether a node lies on one of the foam's fixed faces.
     fn fixed(&self, p: &Vector3<f64>) -> bool {
-        let tol = 1e-9;
-        p.x.abs() > HALF_WIDTH_M - tol || p.y.abs() > HALF_WIDTH_M - tol || p.z > DEPTH_M - tol
+        self.foam
+            .fixed_faces
+            .iter()
+            .any(|&face| on_face(face, &self.foam.size_m, p))
+    }
+
+    /// Lame's parameters of the foam (Pa).
+    fn lame(&self) -> (f64, f64) {
+        let (e, nu) = (self.foam.young_pa, self.foam.poisson);
+        (
+            e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+            e / (2.0 * (1.0 + nu)),
+        )
+    }
+}
+
+/// Whether `p` (m) lies on `face` of a block of `size_m` centred on the axis in `x` and `y`, with
+/// its top face at `z = 0`.
+fn on_face(face: FoamFace, size_m: &[f64; 3], p: &Vector3<f64>) -> bool {
+    let tol = 1e-9;
+    let (hx, hy) = (0.5 * size_m[0], 0.5 * size_m[1]);
+    match face {
+        FoamFace::Top => p.z < tol,
+        FoamFace::Bottom => p.z > size_m[2] - tol,
+        FoamFace::Sides => p.x.abs() > hx - tol || p.y.abs() > hy - tol,
+        FoamFace::XMin => p.x < -hx + tol,
+        FoamFace::XMax => p.x > hx - tol,
+        FoamFace::YMin => p.y < -hy + tol,
+        FoamFace::YMax => p.y > hy - tol,
     }
 }
 
@@ -131,7 +157,7 @@ fn element_stiffness(mesh: &Mesh, e: usize) -> Vec<f64> {
         inv.row(2).transpose(),
     );
     let g = [-(g1 + g2 + g3), g1, g2, g3];
-    let (lambda, mu) = lame();
+    let (lambda, mu) = mesh.lame();
     let n = v.len();
     let mut k = vec![0.0; 9 * n * n];
     let points: Vec<[f64; 4]> = if mesh.quadratic {
@@ -318,8 +344,8 @@ fn solve(mesh: &Mesh, depth_m: f64) -> needlers_core::Result<Solved> {
 /// the block, and the strain energy `u^T K u` is `sigma : epsilon` times the block's volume. Returns
 /// the largest interior force over the largest force on the boundary, and the energy's relative
 /// error.
-fn patch_test(quadratic: bool) -> needlers_core::Result<(f64, f64)> {
-    let mesh = Mesh::new([2, 2, 2], quadratic)?;
+fn patch_test(foam: &TissueConfig, quadratic: bool) -> needlers_core::Result<(f64, f64)> {
+    let mesh = Mesh::new(foam, [2, 2, 2], quadratic)?;
     let a = Matrix3::new(
         0.010, 0.004, -0.002, 0.003, -0.006, 0.005, 0.001, 0.002, 0.008,
     );
@@ -338,12 +364,10 @@ fn patch_test(quadratic: bool) -> needlers_core::Result<(f64, f64)> {
             }
         }
     }
-    let tol = 1e-9;
     let on_boundary = |x: &Vector3<f64>| {
-        x.x.abs() > HALF_WIDTH_M - tol
-            || x.y.abs() > HALF_WIDTH_M - tol
-            || x.z < tol
-            || x.z > DEPTH_M - tol
+        [FoamFace::Top, FoamFace::Bottom, FoamFace::Sides]
+            .into_iter()
+            .any(|face| on_face(face, &foam.size_m, x))
     };
     let (mut inside, mut outside) = (0.0_f64, 0.0_f64);
     for (x, force) in mesh.nodes.iter().zip(&f) {
@@ -355,24 +379,17 @@ fn patch_test(quadratic: bool) -> needlers_core::Result<(f64, f64)> {
     }
     let energy: f64 = u.iter().zip(&f).map(|(u, f)| u.dot(f)).sum();
     let strain = 0.5 * (a + a.transpose());
-    let (lambda, mu) = lame();
+    let (lambda, mu) = mesh.lame();
     let stress = Matrix3::identity() * (lambda * strain.trace()) + strain * (2.0 * mu);
-    let volume = 4.0 * HALF_WIDTH_M * HALF_WIDTH_M * DEPTH_M;
+    let volume: f64 = foam.size_m.iter().product();
     let exact = volume * stress.component_mul(&strain).sum();
     Ok((inside / outside, (energy - exact).abs() / exact))
 }
 
-/// Lame's parameters of the foam (Pa).
-fn lame() -> (f64, f64) {
-    (
-        YOUNG_PA * POISSON / ((1.0 + POISSON) * (1.0 - 2.0 * POISSON)),
-        YOUNG_PA / (2.0 * (1.0 + POISSON)),
-    )
-}
-
 fn main() -> needlers_core::Result<()> {
+    let foam = SceneConfig::default_scene()?.tissue;
     for quadratic in [false, true] {
-        let (forces, energy) = patch_test(quadratic)?;
+        let (forces, energy) = patch_test(&foam, quadratic)?;
         let order = if quadratic { "P2" } else { "P1" };
         eprintln!(
             "patch test, {order}: interior / boundary force {forces:.1e}, strain energy off by {energy:.1e}"
@@ -405,7 +422,7 @@ fn main() -> needlers_core::Result<()> {
     }
     let mut results = Vec::new();
     for (label, cells, quadratic) in &meshes {
-        let mesh = Mesh::new(*cells, *quadratic)?;
+        let mesh = Mesh::new(&foam, *cells, *quadratic)?;
         let solved = solve(&mesh, depth_m)?;
         eprintln!(
             "{label}: {} nodes, factorised in {:.2} s",
@@ -413,13 +430,8 @@ fn main() -> needlers_core::Result<()> {
         );
         results.push((label, solved));
     }
-    let reference = &results
-        .iter()
-        .find(|(label, _)| **label == if finest { "P2 7.1 mm" } else { "P2 10 mm" })
-        .expect("the reference mesh is in the list")
-        .1
-        .probes
-        .clone();
+    // The last grid is the finest P2 one.
+    let reference = results.last().expect("grids to compare").1.probes.clone();
     println!(
         "load {LINE_LOAD_N_M} N/m in x along x = y = 0 from z = 0 to {:.0} mm; u_x (um) at 10, 15 and 20 mm \
          from the axis along the load (x) and across it (y), each the mean over z = 20, 40, 60 mm, and \
@@ -444,7 +456,7 @@ fn main() -> needlers_core::Result<()> {
             s.nodes, s.dofs, s.matrix_nnz, s.factor_nnz
         );
         for probe in 0..PROBE_DIRECTIONS.len() * PROBE_RADII_M.len() {
-            let (value, reference) = (mean(&s.probes, probe), mean(reference, probe));
+            let (value, reference) = (mean(&s.probes, probe), mean(&reference, probe));
             row.push_str(&format!(
                 " {:.1} ({:+.1} %) |",
                 1e6 * value,
